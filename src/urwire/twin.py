@@ -20,11 +20,21 @@ from collections.abc import AsyncIterator, Callable, Coroutine, Generator, Itera
 from contextlib import AbstractAsyncContextManager, AbstractContextManager
 from typing import Any, Concatenate, Generic, ParamSpec, TypeVar, overload
 
-__all__ = ["Awaiting", "Blocking", "Declared", "DeclaredBlock", "block", "procedure", "twin"]
+__all__ = [
+    "Awaiting",
+    "Blocking",
+    "Declared",
+    "DeclaredBlock",
+    "Preset",
+    "block",
+    "procedure",
+    "twin",
+]
 
 P = ParamSpec("P")
 B = TypeVar("B")  # what the blocking method returns
 A = TypeVar("A")  # what the awaited method returns
+V = TypeVar("V")  # the value a preset fixes
 
 
 class Blocking:
@@ -77,6 +87,37 @@ class Declared(Generic[P, B, A]):
     def __get__(self, obj: object, owner: type | None = None) -> Any:
         # Only reached on a class that is neither blocking nor awaiting (the shared base).
         return self.declaration.__get__(obj, owner)
+
+
+class Preset(Declared[P, B, B]):
+    """A procedure declaration with its first argument fixed, for a family of commands that
+    differ in one value: ``power_off = Preset(_sending, POWER_OFF, "Send ``power off``.")``.
+
+    The method takes the template's other parameters and gets its name from the class
+    attribute it is assigned to, its docstring from ``doc``.
+    """
+
+    def __init__(
+        self,
+        template: Callable[Concatenate[Any, V, P], Generator[Any, Any, B]],
+        value: V,
+        doc: str,
+    ) -> None:
+        def declaration(owner: Any, /, *args: Any, **kwargs: Any) -> Any:
+            return template(owner, value, *args, **kwargs)
+
+        signature = inspect.signature(template)
+        client, _, *rest = signature.parameters.values()
+        fixed = signature.replace(parameters=[client, *rest])
+        declaration.__signature__ = fixed  # type: ignore[attr-defined]
+        declaration.__doc__ = doc
+        declaration.__module__ = template.__module__
+        super().__init__(declaration)
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        for method in (self.declaration, self.blocking, self.awaiting):
+            method.__name__ = name
+            method.__qualname__ = f"{owner.__qualname__}.{name}"
 
 
 class DeclaredBlock(Generic[P]):

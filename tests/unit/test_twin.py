@@ -6,7 +6,7 @@ import asyncio
 import inspect
 from typing import Any
 
-from urwire.twin import Awaiting, Blocking, Declared, twin
+from urwire.twin import Awaiting, Blocking, Declared, Preset, twin
 
 
 class Shared:
@@ -46,3 +46,29 @@ def test_both_keep_the_name_parameters_and_docstring() -> None:
 def test_the_shared_base_keeps_the_declaration() -> None:
     assert isinstance(inspect.getattr_static(Shared, "scale"), Declared)
     assert Shared().scale(1.0) == ("scale", 2.0)  # no transport: the action itself
+
+
+def _scaled(owner: object, factor: float, value: float, *, offset: float = 0.0) -> Any:
+    yield ("scale", value * factor + offset)
+    return "scaled"
+
+
+class Presets:
+    double = Preset(_scaled, 2.0, "Double ``value``.")
+    triple = Preset(_scaled, 3.0, "Triple ``value``.")
+
+
+class PresetSync(Presets, Blocking):
+    def _act(self, action: Any) -> Any:
+        return (next(action), action)
+
+
+def test_a_preset_fixes_the_first_argument_and_takes_its_name_from_the_class() -> None:
+    (request, _) = PresetSync().triple(2.0, offset=1.0)
+    assert request == ("scale", 7.0)
+    method = PresetSync.double
+    assert method.__name__ == "double"
+    assert method.__qualname__ == "Presets.double"
+    assert inspect.getdoc(method) == "Double ``value``."
+    assert list(inspect.signature(method).parameters) == ["owner", "value", "offset"]
+    assert PresetSync.triple.__name__ == "triple"  # each preset keeps its own name

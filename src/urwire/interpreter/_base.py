@@ -9,7 +9,7 @@ from typing import Any, TypeVar
 from urwire import errors
 from urwire.interpreter import protocol as proto
 from urwire.procedure import Clock, Sleep, polling
-from urwire.twin import procedure
+from urwire.twin import Preset, procedure
 
 T = TypeVar("T")
 
@@ -70,6 +70,29 @@ class InterpreterBase:
         )
 
 
+# The state keywords with a method of their own, and what that method returns.
+_ANSWERS = {
+    proto.Keyword.SKIPBUFFER: "Skip the statements received but not started; returns how many.",
+    proto.Keyword.STATE_LAST_INTERPRETED: (
+        "The largest id of a statement that has been interpreted."
+    ),
+    proto.Keyword.STATE_LAST_EXECUTED: "The largest id of a statement that has started executing.",
+    proto.Keyword.STATE_LAST_CLEARED: "The id of the last ``clear_interpreter()``.",
+    proto.Keyword.STATE_UNEXECUTED: (
+        "How many statements are queued and not started (what skipbuffer would skip)."
+    ),
+}
+
+
+def _answer(client: InterpreterMethods, keyword: proto.Keyword) -> Procedure[int]:
+    return client._stating(keyword)
+
+
+def _answering(keyword: proto.Keyword) -> Preset[[], int]:
+    """The method that sends ``keyword`` and returns the number it is answered with."""
+    return Preset(_answer, keyword, _ANSWERS[keyword])
+
+
 class InterpreterMethods(InterpreterBase):
     """The statements and queries of both interpreter clients (awaited on the asyncio one)."""
 
@@ -108,30 +131,11 @@ class InterpreterMethods(InterpreterBase):
         """Abort the movej/movel being executed (even one the program itself started)."""
         yield from self._stating(proto.Keyword.ABORT)
 
-    @procedure
-    def skip_buffer(self) -> Procedure[int]:
-        """Skip the statements received but not started; returns how many."""
-        return self._stating(proto.Keyword.SKIPBUFFER)
-
-    @procedure
-    def last_interpreted(self) -> Procedure[int]:
-        """The largest id of a statement that has been interpreted."""
-        return self._stating(proto.Keyword.STATE_LAST_INTERPRETED)
-
-    @procedure
-    def last_executed(self) -> Procedure[int]:
-        """The largest id of a statement that has started executing."""
-        return self._stating(proto.Keyword.STATE_LAST_EXECUTED)
-
-    @procedure
-    def last_cleared(self) -> Procedure[int]:
-        """The id of the last ``clear_interpreter()``."""
-        return self._stating(proto.Keyword.STATE_LAST_CLEARED)
-
-    @procedure
-    def unexecuted(self) -> Procedure[int]:
-        """How many statements are queued and not started (what skipbuffer would skip)."""
-        return self._stating(proto.Keyword.STATE_UNEXECUTED)
+    skip_buffer = _answering(proto.Keyword.SKIPBUFFER)
+    last_interpreted = _answering(proto.Keyword.STATE_LAST_INTERPRETED)
+    last_executed = _answering(proto.Keyword.STATE_LAST_EXECUTED)
+    last_cleared = _answering(proto.Keyword.STATE_LAST_CLEARED)
+    unexecuted = _answering(proto.Keyword.STATE_UNEXECUTED)
 
     @procedure
     def wait_executed(self, statement_id: int, timeout: float | None = None) -> Procedure[None]:

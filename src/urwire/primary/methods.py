@@ -27,7 +27,7 @@ from urwire.primary.session import (
     script_bytes,
 )
 from urwire.procedure import Clock
-from urwire.twin import procedure
+from urwire.twin import Preset, procedure
 
 __all__ = ["Locked", "PrimaryMethods", "Send", "Until"]
 
@@ -172,27 +172,18 @@ class PrimaryMethods(PrimaryBase):
         finally:
             yield Locked(lambda: session.unsubscribe(sub))
 
-    @procedure
-    def power_on(self) -> Procedure[None]:
-        """Send ``power on`` (the robot goes to POWER_ON, then IDLE)."""
-        yield Send(script_bytes(POWER_ON), POWER_ON)
+    def _sending(self, line: str) -> Procedure[None]:
+        yield Send(script_bytes(line), line)
 
-    @procedure
-    def power_off(self) -> Procedure[None]:
-        """Send ``power off``."""
-        yield Send(script_bytes(POWER_OFF), POWER_OFF)
-
-    @procedure
-    def brake_release(self) -> Procedure[None]:
-        """Send ``set robotmode run`` (release the brakes: IDLE to RUNNING)."""
-        yield Send(script_bytes(BRAKE_RELEASE), BRAKE_RELEASE)
-
-    @procedure
-    def unlock_protective_stop(self) -> Procedure[None]:
-        """Send ``set unlock protective stop``."""
-        yield Send(script_bytes(UNLOCK_PROTECTIVE_STOP), UNLOCK_PROTECTIVE_STOP)
-
-    @procedure
-    def stop_program(self) -> Procedure[None]:
-        """Send ``stop program``."""
-        yield Send(script_bytes(STOP_PROGRAM), STOP_PROGRAM)
+    # Controller commands: one line each, sent as it is.
+    power_on = Preset(
+        _sending, POWER_ON, "Send ``power on`` (the robot goes to POWER_ON, then IDLE)."
+    )
+    power_off = Preset(_sending, POWER_OFF, "Send ``power off``.")
+    brake_release = Preset(
+        _sending, BRAKE_RELEASE, "Send ``set robotmode run`` (release the brakes: IDLE to RUNNING)."
+    )
+    unlock_protective_stop = Preset(
+        _sending, UNLOCK_PROTECTIVE_STOP, "Send ``set unlock protective stop``."
+    )
+    stop_program = Preset(_sending, STOP_PROGRAM, "Send ``stop program``.")

@@ -12,7 +12,7 @@ from urwire import errors
 from urwire.enums import OperationalMode, ProgramState, RobotMode, SafetyMode
 from urwire.procedure import Clock, Sleep, polling
 from urwire.robot_api import protocol as proto
-from urwire.twin import Declared
+from urwire.twin import Declared, Preset
 
 T = TypeVar("T")
 P = ParamSpec("P")
@@ -21,6 +21,14 @@ Procedure = Generator[proto.Call[Any] | Sleep | Clock, Any, T]
 DEFAULT_TIMEOUT = 10.0
 POLL_INTERVAL = 0.05  # seconds between the state polls of wait=True
 DEFAULT_WAIT = 30.0  # seconds wait=True waits when the caller gives no timeout
+
+# The program state each program action leads to (what wait=True waits for).
+_REACHES = {
+    proto.ProgramAction.PLAY: ProgramState.PLAYING,
+    proto.ProgramAction.PAUSE: ProgramState.PAUSED,
+    proto.ProgramAction.RESUME: ProgramState.PLAYING,
+    proto.ProgramAction.STOP: ProgramState.STOPPED,
+}
 
 
 class RobotAPIBase:
@@ -205,30 +213,21 @@ class RobotAPIMethods(RobotAPIBase):
         return proto.get_program_state()
 
     def _program(
-        self, action: proto.ProgramAction, state: ProgramState, wait: bool, timeout: float | None
+        self, action: proto.ProgramAction, *, wait: bool = False, timeout: float | None = None
     ) -> Procedure[None]:
-        target = proto.wait_program_state(state) if wait else None
+        target = proto.wait_program_state(_REACHES[action]) if wait else None
         return self._acting(proto.program_action(action), target, timeout)
 
-    @declared
-    def play(self, *, wait: bool = False, timeout: float | None = None) -> Procedure[None]:
-        """Play the loaded program; ``wait``: until PLAYING."""
-        return self._program(proto.ProgramAction.PLAY, ProgramState.PLAYING, wait, timeout)
-
-    @declared
-    def pause(self, *, wait: bool = False, timeout: float | None = None) -> Procedure[None]:
-        """Pause the program; ``wait``: until PAUSED."""
-        return self._program(proto.ProgramAction.PAUSE, ProgramState.PAUSED, wait, timeout)
-
-    @declared
-    def resume(self, *, wait: bool = False, timeout: float | None = None) -> Procedure[None]:
-        """Resume a paused program; ``wait``: until PLAYING."""
-        return self._program(proto.ProgramAction.RESUME, ProgramState.PLAYING, wait, timeout)
-
-    @declared
-    def stop(self, *, wait: bool = False, timeout: float | None = None) -> Procedure[None]:
-        """Stop the program; ``wait``: until STOPPED."""
-        return self._program(proto.ProgramAction.STOP, ProgramState.STOPPED, wait, timeout)
+    play = Preset(
+        _program, proto.ProgramAction.PLAY, "Play the loaded program; ``wait``: until PLAYING."
+    )
+    pause = Preset(
+        _program, proto.ProgramAction.PAUSE, "Pause the program; ``wait``: until PAUSED."
+    )
+    resume = Preset(
+        _program, proto.ProgramAction.RESUME, "Resume a paused program; ``wait``: until PLAYING."
+    )
+    stop = Preset(_program, proto.ProgramAction.STOP, "Stop the program; ``wait``: until STOPPED.")
 
     # -- modes -------------------------------------------------------------------------------
 
