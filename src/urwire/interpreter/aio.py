@@ -10,6 +10,7 @@ from urwire import errors
 from urwire.connection import AsyncConnectOnEnter, open_transport
 from urwire.interpreter import protocol as proto
 from urwire.interpreter._base import INTERFACE, InterpreterMethods, Line, Procedure
+from urwire.link import Linked
 from urwire.procedure import Clock, Sleep, drive_async
 from urwire.twin import Awaiting
 
@@ -29,29 +30,26 @@ class _Stream(asyncio.Protocol):
         self.client._on_lost(exc)
 
 
-class AsyncInterpreterClient(InterpreterMethods, Awaiting, AsyncConnectOnEnter):
+class AsyncInterpreterClient(
+    InterpreterMethods, Linked[asyncio.Transport], Awaiting, AsyncConnectOnEnter
+):
     """The asyncio twin of :class:`~urwire.interpreter.InterpreterClient` (same methods)."""
 
     def _init_transport(self) -> None:
-        self._transport: asyncio.Transport | None = None
         self._waiters: dict[int, asyncio.Future[proto.Reply]] = {}
         self._error: errors.Error | None = None
 
-    @property
-    def connected(self) -> bool:
-        return self._transport is not None
-
     async def connect(self) -> None:
-        if self._transport is not None:
+        if self._link is not None:
             return
         self._session = proto.ClientSession()
         self._error = None
-        self._transport, _ = await open_transport(
+        self._link, _ = await open_transport(
             lambda: _Stream(self), self.host, self.port, timeout=self.timeout, interface=INTERFACE
         )
 
     async def close(self) -> None:
-        transport, self._transport = self._transport, None
+        transport = self._unlink()
         if transport is not None:
             transport.close()
 
@@ -67,7 +65,7 @@ class AsyncInterpreterClient(InterpreterMethods, Awaiting, AsyncConnectOnEnter):
                 waiter.set_result(pending.reply)
 
     def _on_lost(self, exc: Exception | None) -> None:
-        self._transport = None
+        self._link = None
         self._fail(errors.ConnectionLostError(f"{self._where()}: connection lost ({exc})"))
 
     def _fail(self, error: errors.Error) -> None:
@@ -76,18 +74,18 @@ class AsyncInterpreterClient(InterpreterMethods, Awaiting, AsyncConnectOnEnter):
             if not waiter.done():
                 waiter.set_exception(error)
         self._waiters.clear()
-        if self._transport is not None:
-            self._transport.close()
+        if self._link is not None:
+            self._link.close()
 
     async def request(self, line: str, timeout: float | None = None) -> proto.Reply:
         """Send one line and return its reply (a discard is returned, not raised)."""
-        if self._transport is None:
+        if self._link is None:
             raise self._error or errors.NotConnectedError(f"{self._where()}: not connected")
         budget = self.timeout if timeout is None else timeout
         pending, data = self._session.send(line)
         waiter: asyncio.Future[proto.Reply] = asyncio.get_running_loop().create_future()
         self._waiters[id(pending)] = waiter
-        self._transport.write(data)
+        self._link.write(data)
         try:
             return await asyncio.wait_for(asyncio.shield(waiter), budget)
         except asyncio.TimeoutError:

@@ -10,6 +10,7 @@ from urwire import errors
 from urwire.connection import ConnectOnEnter, open_socket
 from urwire.interpreter import protocol as proto
 from urwire.interpreter._base import INTERFACE, InterpreterMethods, Line, Procedure
+from urwire.link import Linked
 from urwire.procedure import Clock, Sleep, drive
 from urwire.twin import Blocking
 
@@ -18,7 +19,7 @@ __all__ = ["InterpreterClient"]
 T = TypeVar("T")
 
 
-class InterpreterClient(InterpreterMethods, Blocking, ConnectOnEnter):
+class InterpreterClient(InterpreterMethods, Linked[socket.socket], Blocking, ConnectOnEnter):
     """Feed URScript statements, one per line, into a program that called ``interpreter_mode()``.
 
     :meth:`execute` returns the id the controller acknowledged the statement with, or raises
@@ -29,33 +30,26 @@ class InterpreterClient(InterpreterMethods, Blocking, ConnectOnEnter):
     ...     interpreter.wait_executed(last, timeout=10)
     """
 
-    def _init_transport(self) -> None:
-        self._sock: socket.socket | None = None
-
-    @property
-    def connected(self) -> bool:
-        return self._sock is not None
-
     def connect(self) -> None:
-        if self._sock is None:
-            self._sock = open_socket(
+        if self._link is None:
+            self._link = open_socket(
                 self.host, self.port, timeout=self.timeout, interface=INTERFACE
             )
             self._session = proto.ClientSession()
 
     def close(self) -> None:
-        sock, self._sock = self._sock, None
+        sock = self._unlink()
         if sock is not None:
             sock.close()
 
     def request(self, line: str, timeout: float | None = None) -> proto.Reply:
         """Send one line and return its reply (a discard is returned, not raised)."""
-        if self._sock is None:
+        if self._link is None:
             raise errors.NotConnectedError(f"{self._where()}: not connected (call connect() first)")
         budget = self.timeout if timeout is None else timeout
         pending, data = self._session.send(line)
         try:
-            self._sock.sendall(data)
+            self._link.sendall(data)
         except OSError as exc:
             self.close()
             raise errors.ConnectionLostError(f"{self._where()}: sending failed: {exc}") from exc
@@ -64,9 +58,9 @@ class InterpreterClient(InterpreterMethods, Blocking, ConnectOnEnter):
             remaining = deadline - time.monotonic()
             if remaining <= 0:
                 raise self._timeout(pending.text, budget)
-            self._sock.settimeout(remaining)
+            self._link.settimeout(remaining)
             try:
-                data = self._sock.recv(65536)
+                data = self._link.recv(65536)
             except TimeoutError:
                 continue
             except OSError as exc:

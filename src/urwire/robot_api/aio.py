@@ -10,6 +10,7 @@ import httpx
 
 from urwire.connection import AsyncConnectOnEnter
 from urwire.errors import NotConnectedError
+from urwire.link import Linked
 from urwire.procedure import Clock, Sleep, drive_async
 from urwire.robot_api import protocol as proto
 from urwire.robot_api._base import Procedure, RobotAPIMethods
@@ -20,7 +21,9 @@ T = TypeVar("T")
 __all__ = ["AsyncRobotAPIClient"]
 
 
-class AsyncRobotAPIClient(RobotAPIMethods, Awaiting, AsyncConnectOnEnter):
+class AsyncRobotAPIClient(
+    RobotAPIMethods, Linked[httpx.AsyncClient], Awaiting, AsyncConnectOnEnter
+):
     """The asyncio twin of :class:`~urwire.robot_api.RobotAPIClient` (same methods, awaited).
 
     ``connect()`` reads ``/openapi.json`` for the API version; every call then checks that the
@@ -32,17 +35,10 @@ class AsyncRobotAPIClient(RobotAPIMethods, Awaiting, AsyncConnectOnEnter):
     ...     await api.play(wait=True)
     """
 
-    def _init_transport(self) -> None:
-        self._http: httpx.AsyncClient | None = None
-
-    @property
-    def connected(self) -> bool:
-        return self._http is not None
-
     async def connect(self) -> None:
-        if self._http is not None:
+        if self._link is not None:
             return
-        self._http = httpx.AsyncClient(**self._http_options())
+        self._link = httpx.AsyncClient(**self._http_options())
         try:
             self.api_version = await self.call(proto.get_openapi())
         except BaseException:
@@ -50,17 +46,17 @@ class AsyncRobotAPIClient(RobotAPIMethods, Awaiting, AsyncConnectOnEnter):
             raise
 
     async def close(self) -> None:
-        http, self._http = self._http, None
+        http = self._unlink()
         if http is not None:
             await http.aclose()
 
     async def call(self, call: proto.Call[T]) -> T:
         """Run one :class:`~urwire.robot_api.protocol.Call` and return its value."""
-        if self._http is None:
+        if self._link is None:
             raise NotConnectedError(f"{self._where()}: not connected (call connect() first)")
         method, path, body, headers = self._prepare(call)
         try:
-            reply = await self._http.request(method, path, content=body or None, headers=headers)
+            reply = await self._link.request(method, path, content=body or None, headers=headers)
         except httpx.HTTPError as exc:
             raise self._transport_error(call, exc) from exc
         return call.result(self._response(reply))

@@ -9,6 +9,7 @@ import httpx
 
 from urwire.connection import ConnectOnEnter
 from urwire.errors import NotConnectedError
+from urwire.link import Linked
 from urwire.procedure import Clock, Sleep, drive
 from urwire.robot_api import protocol as proto
 from urwire.robot_api._base import Procedure, RobotAPIMethods
@@ -19,7 +20,7 @@ T = TypeVar("T")
 __all__ = ["RobotAPIClient"]
 
 
-class RobotAPIClient(RobotAPIMethods, Blocking, ConnectOnEnter):
+class RobotAPIClient(RobotAPIMethods, Linked[httpx.Client], Blocking, ConnectOnEnter):
     """A PolyScope X controller's Robot API (port 80), one HTTP request per call.
 
     ``connect()`` reads ``/openapi.json`` for the API version; every call then checks that the
@@ -33,17 +34,10 @@ class RobotAPIClient(RobotAPIMethods, Blocking, ConnectOnEnter):
     ...     api.play(wait=True)
     """
 
-    def _init_transport(self) -> None:
-        self._http: httpx.Client | None = None
-
-    @property
-    def connected(self) -> bool:
-        return self._http is not None
-
     def connect(self) -> None:
-        if self._http is not None:
+        if self._link is not None:
             return
-        self._http = httpx.Client(**self._http_options())
+        self._link = httpx.Client(**self._http_options())
         try:
             self.api_version = self.call(proto.get_openapi())
         except BaseException:
@@ -51,17 +45,17 @@ class RobotAPIClient(RobotAPIMethods, Blocking, ConnectOnEnter):
             raise
 
     def close(self) -> None:
-        http, self._http = self._http, None
+        http = self._unlink()
         if http is not None:
             http.close()
 
     def call(self, call: proto.Call[T]) -> T:
         """Run one :class:`~urwire.robot_api.protocol.Call` and return its value."""
-        if self._http is None:
+        if self._link is None:
             raise NotConnectedError(f"{self._where()}: not connected (call connect() first)")
         method, path, body, headers = self._prepare(call)
         try:
-            reply = self._http.request(method, path, content=body or None, headers=headers)
+            reply = self._link.request(method, path, content=body or None, headers=headers)
         except httpx.HTTPError as exc:
             raise self._transport_error(call, exc) from exc
         return call.result(self._response(reply))
