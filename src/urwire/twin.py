@@ -108,7 +108,9 @@ class Preset(Declared[P, B, B]):
 
         signature = inspect.signature(template)
         client, _, *rest = signature.parameters.values()
-        fixed = signature.replace(parameters=[client, *rest])
+        # The client parameter shows as a method's ``self`` does: without an annotation.
+        unannotated = client.replace(annotation=inspect.Parameter.empty)
+        fixed = signature.replace(parameters=[unannotated, *rest])
         declaration.__signature__ = fixed  # type: ignore[attr-defined]
         declaration.__doc__ = doc
         declaration.__module__ = template.__module__

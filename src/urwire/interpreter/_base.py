@@ -84,8 +84,8 @@ _ANSWERS = {
 }
 
 
-def _answer(client: InterpreterMethods, keyword: proto.Keyword) -> Procedure[int]:
-    return client._stating(keyword)
+def _answer(self: InterpreterMethods, keyword: proto.Keyword) -> Procedure[int]:
+    return self._stating(keyword)
 
 
 def _answering(keyword: proto.Keyword) -> Preset[[], int]:
