@@ -16,7 +16,7 @@ from __future__ import annotations
 import contextlib
 import functools
 import inspect
-from collections.abc import AsyncIterator, Callable, Coroutine, Generator, Iterator
+from collections.abc import AsyncIterator, Callable, Coroutine, Generator, Iterator, Mapping
 from contextlib import AbstractAsyncContextManager, AbstractContextManager
 from typing import Any, Concatenate, Generic, ParamSpec, TypeVar, overload
 
@@ -27,6 +27,7 @@ __all__ = [
     "DeclaredBlock",
     "Preset",
     "block",
+    "presets",
     "procedure",
     "twin",
 ]
@@ -120,6 +121,13 @@ class Preset(Declared[P, B, B]):
         for method in (self.declaration, self.blocking, self.awaiting):
             method.__name__ = name
             method.__qualname__ = f"{owner.__qualname__}.{name}"
+
+
+def presets(
+    template: Callable[Concatenate[Any, V, P], Generator[Any, Any, B]], docs: Mapping[V, str]
+) -> Callable[[V], Preset[P, B]]:
+    """The :class:`Preset` maker of a family whose docstrings are a table: ``docs[value]``."""
+    return lambda value: Preset(template, value, docs[value])
 
 
 class DeclaredBlock(Generic[P]):

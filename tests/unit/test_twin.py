@@ -6,7 +6,9 @@ import asyncio
 import inspect
 from typing import Any
 
-from urwire.twin import Awaiting, Blocking, Declared, Preset, twin
+import pytest
+
+from urwire.twin import Awaiting, Blocking, Declared, Preset, presets, twin
 
 
 class Shared:
@@ -72,3 +74,21 @@ def test_a_preset_fixes_the_first_argument_and_takes_its_name_from_the_class() -
     assert inspect.getdoc(method) == "Double ``value``."
     assert list(inspect.signature(method).parameters) == ["owner", "value", "offset"]
     assert PresetSync.triple.__name__ == "triple"  # each preset keeps its own name
+
+
+_scaling = presets(_scaled, {4.0: "Quadruple ``value``."})
+
+
+class TablePresets(Blocking):
+    quadruple = _scaling(4.0)
+
+    def _act(self, action: Any) -> Any:
+        return next(action)
+
+
+def test_presets_take_their_docstrings_from_the_table() -> None:
+    assert TablePresets().quadruple(1.0) == ("scale", 4.0)
+    assert inspect.getdoc(TablePresets.quadruple) == "Quadruple ``value``."
+    assert TablePresets.quadruple.__name__ == "quadruple"
+    with pytest.raises(KeyError):
+        _scaling(5.0)  # a value the table does not document has no preset

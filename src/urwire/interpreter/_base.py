@@ -9,7 +9,7 @@ from typing import Any, TypeVar
 from urwire import errors
 from urwire.interpreter import protocol as proto
 from urwire.procedure import Clock, Sleep, polling
-from urwire.twin import Preset, procedure
+from urwire.twin import presets, procedure
 
 T = TypeVar("T")
 
@@ -88,9 +88,7 @@ def _answer(self: InterpreterMethods, keyword: proto.Keyword) -> Procedure[int]:
     return self._stating(keyword)
 
 
-def _answering(keyword: proto.Keyword) -> Preset[[], int]:
-    """The method that sends ``keyword`` and returns the number it is answered with."""
-    return Preset(_answer, keyword, _ANSWERS[keyword])
+_answering = presets(_answer, _ANSWERS)
 
 
 class InterpreterMethods(InterpreterBase):

@@ -12,7 +12,7 @@ from urwire import errors
 from urwire.enums import OperationalMode, ProgramState, RobotMode, SafetyMode
 from urwire.procedure import Clock, Sleep, polling
 from urwire.robot_api import protocol as proto
-from urwire.twin import Declared, Preset
+from urwire.twin import Declared, Preset, presets
 
 T = TypeVar("T")
 P = ParamSpec("P")
@@ -107,6 +107,46 @@ def declared(declaration: Callable[Concatenate[Any, P], Any]) -> Declared[P, Any
     return Declared(declaration)
 
 
+# Robot state actions: what wait=True waits for after each, and the docstring of its method.
+_SETTLED: dict[proto.RobotStateAction, proto.Wait[Any]] = {
+    proto.RobotStateAction.POWER_ON: proto.wait_robot_mode(RobotMode.IDLE, RobotMode.RUNNING),
+    proto.RobotStateAction.POWER_OFF: proto.wait_robot_mode(RobotMode.POWER_OFF),
+    proto.RobotStateAction.BRAKE_RELEASE: proto.wait_robot_mode(RobotMode.RUNNING),
+    proto.RobotStateAction.RESTART_SAFETY: proto.wait_robot_mode(RobotMode.POWER_OFF),
+    proto.RobotStateAction.UNLOCK_PROTECTIVE_STOP: proto.wait_safety_normal(),
+}
+_CHANGES = {
+    proto.RobotStateAction.POWER_ON: (
+        "Power the arm on (brakes stay engaged); ``wait``: until the robot mode is IDLE."
+    ),
+    proto.RobotStateAction.POWER_OFF: (
+        "Power the arm off; ``wait``: until the robot mode is POWER_OFF."
+    ),
+    proto.RobotStateAction.BRAKE_RELEASE: (
+        "Release the brakes (the arm may move slightly); ``wait``: until RUNNING."
+    ),
+    proto.RobotStateAction.RESTART_SAFETY: (
+        "Restart the safety system; ``wait``: until the robot mode is POWER_OFF."
+    ),
+    proto.RobotStateAction.UNLOCK_PROTECTIVE_STOP: (
+        "Unlock a protective stop; ``wait``: until the safety mode is NORMAL."
+    ),
+}
+
+
+def _change(
+    self: RobotAPIMethods,
+    action: proto.RobotStateAction,
+    *,
+    wait: bool = False,
+    timeout: float | None = None,
+) -> Procedure[None]:
+    return self._acting(proto.robot_state(action), _SETTLED[action] if wait else None, timeout)
+
+
+_changing = presets(_change, _CHANGES)
+
+
 class RobotAPIMethods(RobotAPIBase):
     """The operations of both Robot API clients (blocking, and awaited on the asyncio one).
 
@@ -144,42 +184,11 @@ class RobotAPIMethods(RobotAPIBase):
 
     # -- robot state -------------------------------------------------------------------------
 
-    @declared
-    def power_on(self, *, wait: bool = False, timeout: float | None = None) -> Procedure[None]:
-        """Power the arm on (brakes stay engaged); ``wait``: until the robot mode is IDLE."""
-        target = proto.wait_robot_mode(RobotMode.IDLE, RobotMode.RUNNING) if wait else None
-        return self._acting(proto.robot_state(proto.RobotStateAction.POWER_ON), target, timeout)
-
-    @declared
-    def power_off(self, *, wait: bool = False, timeout: float | None = None) -> Procedure[None]:
-        """Power the arm off; ``wait``: until the robot mode is POWER_OFF."""
-        target = proto.wait_robot_mode(RobotMode.POWER_OFF) if wait else None
-        return self._acting(proto.robot_state(proto.RobotStateAction.POWER_OFF), target, timeout)
-
-    @declared
-    def brake_release(self, *, wait: bool = False, timeout: float | None = None) -> Procedure[None]:
-        """Release the brakes (the arm may move slightly); ``wait``: until RUNNING."""
-        target = proto.wait_robot_mode(RobotMode.RUNNING) if wait else None
-        action = proto.robot_state(proto.RobotStateAction.BRAKE_RELEASE)
-        return self._acting(action, target, timeout)
-
-    @declared
-    def restart_safety(
-        self, *, wait: bool = False, timeout: float | None = None
-    ) -> Procedure[None]:
-        """Restart the safety system; ``wait``: until the robot mode is POWER_OFF."""
-        target = proto.wait_robot_mode(RobotMode.POWER_OFF) if wait else None
-        action = proto.robot_state(proto.RobotStateAction.RESTART_SAFETY)
-        return self._acting(action, target, timeout)
-
-    @declared
-    def unlock_protective_stop(
-        self, *, wait: bool = False, timeout: float | None = None
-    ) -> Procedure[None]:
-        """Unlock a protective stop; ``wait``: until the safety mode is NORMAL."""
-        target = proto.wait_safety_normal() if wait else None
-        unlock = proto.robot_state(proto.RobotStateAction.UNLOCK_PROTECTIVE_STOP)
-        return self._acting(unlock, target, timeout)
+    power_on = _changing(proto.RobotStateAction.POWER_ON)
+    power_off = _changing(proto.RobotStateAction.POWER_OFF)
+    brake_release = _changing(proto.RobotStateAction.BRAKE_RELEASE)
+    restart_safety = _changing(proto.RobotStateAction.RESTART_SAFETY)
+    unlock_protective_stop = _changing(proto.RobotStateAction.UNLOCK_PROTECTIVE_STOP)
 
     @declared
     def robot_mode(self) -> proto.Call[RobotMode | str]:
