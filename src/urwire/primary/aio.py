@@ -10,7 +10,9 @@ from __future__ import annotations
 import asyncio
 import time
 import warnings
-from typing import Any, TypeVar, overload
+from typing import Any
+
+from typing_extensions import TypeVar
 
 from urwire import errors
 from urwire.connection import AsyncConnectOnEnter, ClientStream, StreamHolder, open_transport
@@ -27,7 +29,7 @@ from urwire.twin import Awaiting
 
 __all__ = ["AsyncMessageStream", "AsyncPrimaryClient"]
 
-_M = TypeVar("_M")
+_M = TypeVar("_M", default=Message)  # a stream of every kind unless asked for one
 T = TypeVar("T")
 
 
@@ -177,17 +179,9 @@ class AsyncPrimaryClient(PrimaryMethods, Awaiting, StreamHolder, AsyncConnectOnE
 
     # -- what the controller sent ----------------------------------------------------------
 
-    @overload
-    def messages(self, timeout: float | None = None) -> AsyncMessageStream[Message]: ...
-
-    @overload
     def messages(
-        self, timeout: float | None = None, *, kind: type[_M] | tuple[type[_M], ...]
-    ) -> AsyncMessageStream[_M]: ...
-
-    def messages(
-        self, timeout: float | None = None, *, kind: Any = None
-    ) -> AsyncMessageStream[Any]:
+        self, timeout: float | None = None, *, kind: type[_M] | tuple[type[_M], ...] | None = None
+    ) -> AsyncMessageStream[_M]:
         """An async iterator over every message received from now on (robot states included).
 
         Not a coroutine: ``async for msg in client.messages(kind=RobotMessage): ...``. See

@@ -13,7 +13,9 @@ import socket
 import threading
 import time
 from collections.abc import Callable, Iterator
-from typing import Any, TypeVar, overload
+from typing import Any
+
+from typing_extensions import TypeVar
 
 from urwire import errors
 from urwire.connection import ConnectOnEnter, open_socket
@@ -43,7 +45,7 @@ __all__ = [
 
 _RECV_SIZE = 1 << 16
 
-_M = TypeVar("_M")
+_M = TypeVar("_M", default=Message)  # a stream of every kind unless asked for one
 T = TypeVar("T")
 
 
@@ -174,15 +176,9 @@ class PrimaryClient(PrimaryMethods, Blocking, ConnectOnEnter):
 
     # -- what the controller sent ----------------------------------------------------------
 
-    @overload
-    def messages(self, timeout: float | None = None) -> MessageStream[Message]: ...
-
-    @overload
     def messages(
-        self, timeout: float | None = None, *, kind: type[_M] | tuple[type[_M], ...]
-    ) -> MessageStream[_M]: ...
-
-    def messages(self, timeout: float | None = None, *, kind: Any = None) -> MessageStream[Any]:
+        self, timeout: float | None = None, *, kind: type[_M] | tuple[type[_M], ...] | None = None
+    ) -> MessageStream[_M]:
         """An iterator over every message received from now on (robot states included).
 
         ``kind`` keeps only messages of that class (or classes), e.g. ``kind=RobotMessage``.
