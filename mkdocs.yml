@@ -86,7 +86,7 @@ plugins:
           paths: [src]
           options:
             extensions:
-              - !relative $config_dir/docs/_ext/twin_methods.py
+              - !relative $config_dir/docs/_ext/runtime_signatures.py
               - !relative $config_dir/docs/_ext/sphinx_roles.py
             docstring_style: google
             show_source: false

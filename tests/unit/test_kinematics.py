@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import inspect
 import math
 from collections.abc import Sequence
 
@@ -342,6 +343,14 @@ def test_unreachable_pose_raises(pose: list[float]) -> None:
     assert not kin.has_ik_solution(UR5E, pose)
     with pytest.raises(InvalidValueError, match="no inverse kinematics solution for pose"):
         kin.inverse_kinematics(UR5E, pose)
+
+
+def test_has_ik_solution_takes_inverse_kinematics_parameters_and_still_rejects_bad_input() -> None:
+    ik, has = inspect.signature(kin.inverse_kinematics), inspect.signature(kin.has_ik_solution)
+    assert has.parameters == ik.parameters
+    assert has.return_annotation == "bool"
+    with pytest.raises(InvalidValueError, match="pose must be 6 numbers"):
+        kin.has_ik_solution(UR5E, [0.1, 0.2])
 
 
 def test_has_ik_solution_for_reachable_pose() -> None:

@@ -129,12 +129,6 @@ class InterpreterMethods(InterpreterBase):
         """Abort the movej/movel being executed (even one the program itself started)."""
         yield from self._stating(proto.Keyword.ABORT)
 
-    skip_buffer = _answering(proto.Keyword.SKIPBUFFER)
-    last_interpreted = _answering(proto.Keyword.STATE_LAST_INTERPRETED)
-    last_executed = _answering(proto.Keyword.STATE_LAST_EXECUTED)
-    last_cleared = _answering(proto.Keyword.STATE_LAST_CLEARED)
-    unexecuted = _answering(proto.Keyword.STATE_UNEXECUTED)
-
     @procedure
     def wait_executed(self, statement_id: int, timeout: float | None = None) -> Procedure[None]:
         """Wait until statement ``statement_id`` has been executed (started, as the controller
@@ -146,3 +140,10 @@ class InterpreterMethods(InterpreterBase):
         )
         if not done:
             raise self._not_executed(statement_id, budget, reply.number)
+
+    # The state keywords with a method of their own (see _ANSWERS).
+    skip_buffer = _answering(proto.Keyword.SKIPBUFFER)
+    last_interpreted = _answering(proto.Keyword.STATE_LAST_INTERPRETED)
+    last_executed = _answering(proto.Keyword.STATE_LAST_EXECUTED)
+    last_cleared = _answering(proto.Keyword.STATE_LAST_CLEARED)
+    unexecuted = _answering(proto.Keyword.STATE_UNEXECUTED)

@@ -3,8 +3,10 @@ handled, angles unwrapped within the joint limits."""
 
 from __future__ import annotations
 
+import inspect
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from typing import Any, ParamSpec, TypeVar
 
 import numpy as np
 
@@ -32,6 +34,27 @@ _WRIST_ZERO = 1e-12  # |sin(q5)| below this: q6 is free; only try q6 from qnear
 _REACH_SLACK = 1e-6  # slack before a branch counts as unreachable; refinement decides
 _REFINE_STEPS = 8
 TRACKING_REACH = 0.1  # rad: farther than this from q, tracking is not a step along a path
+
+P = ParamSpec("P")
+R = TypeVar("R")
+
+
+class _NoSolution(InvalidValueError):
+    """No joint positions reach the pose (bad arguments raise a plain InvalidValueError)."""
+
+
+def _same_parameters(template: Callable[P, object]) -> Callable[[Callable[..., R]], Callable[P, R]]:
+    """Give a function that forwards its arguments ``template``'s parameters, for ``help()``,
+    ``inspect`` and mypy alike."""
+
+    def adopt(function: Callable[..., R]) -> Callable[P, R]:
+        returns = inspect.signature(function).return_annotation
+        function.__signature__ = inspect.signature(template).replace(  # type: ignore[attr-defined]
+            return_annotation=returns
+        )
+        return function
+
+    return adopt
 
 
 def _clip(x: float) -> float:
@@ -298,29 +321,18 @@ def inverse_kinematics(
         maxOrientationError=maxOrientationError,
     )
     if not solutions:
-        raise InvalidValueError(
+        raise _NoSolution(
             f"no inverse kinematics solution for pose {list(six_floats(pose, 'pose'))}"
             f" on {model.name}"
         )
     return solutions[0]
 
 
-def has_ik_solution(
-    model: RobotModel,
-    pose: Sequence[float] | FloatArray,
-    qnear: Sequence[float] | FloatArray | None = None,
-    tcp_offset: Sequence[float] | FloatArray = ZERO_POSE,
-    maxPositionError: float = 1e-10,  # URScript's argument name
-    maxOrientationError: float = 1e-10,
-) -> bool:
+@_same_parameters(inverse_kinematics)
+def has_ik_solution(*args: Any, **kwargs: Any) -> bool:
     """Whether :func:`inverse_kinematics` would find a solution."""
-    return bool(
-        inverse_kinematics_all(
-            model,
-            pose,
-            tcp_offset,
-            qnear=qnear,
-            maxPositionError=maxPositionError,
-            maxOrientationError=maxOrientationError,
-        )
-    )
+    try:
+        inverse_kinematics(*args, **kwargs)
+    except _NoSolution:
+        return False
+    return True
