@@ -16,7 +16,7 @@ from typing_extensions import TypeVar
 
 from urwire import errors
 from urwire.connection import AsyncConnectOnEnter, ClientStream, StreamHolder, open_transport
-from urwire.primary.methods import PrimaryMethods, Procedure, Until
+from urwire.primary.methods import PrimaryMethods, Procedure, Until, next_message
 from urwire.primary.packets import Message
 from urwire.primary.session import (
     StreamBase,
@@ -47,13 +47,9 @@ class AsyncMessageStream(StreamBase["AsyncPrimaryClient", _M]):
 
     async def __anext__(self) -> _M:
         deadline = deadline_after(self.timeout, time.monotonic())
-        while True:
-            message = self._sub.poll()
-            if message is not None:
-                return message
-            if self._sub.finished:
-                raise StopAsyncIteration
+        while (message := next_message(self._sub, StopAsyncIteration)) is None:
             await self._client._wait(deadline, self.timeout, "a message")
+        return message
 
     def close(self) -> None:
         """Stop receiving messages (iteration ends)."""

@@ -19,7 +19,7 @@ from typing_extensions import TypeVar
 
 from urwire import errors
 from urwire.connection import ConnectOnEnter, open_socket
-from urwire.primary.methods import PrimaryMethods, Procedure, Until
+from urwire.primary.methods import PrimaryMethods, Procedure, Until, next_message
 from urwire.primary.packets import Message
 from urwire.primary.session import (
     PRIMARY_PORT,
@@ -65,13 +65,9 @@ class MessageStream(StreamBase["PrimaryClient", _M], Iterator[_M]):
         client = self._client
         deadline = deadline_after(self.timeout, time.monotonic())
         with client._cond:
-            while True:
-                message = self._sub.poll()
-                if message is not None:
-                    return message
-                if self._sub.finished:
-                    raise StopIteration
+            while (message := next_message(self._sub, StopIteration)) is None:
                 client._wait(deadline, self.timeout, "a message")
+            return message
 
     def close(self) -> None:
         """Stop receiving messages (iteration ends)."""

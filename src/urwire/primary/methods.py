@@ -22,6 +22,7 @@ from urwire.primary.session import (
     UNLOCK_PROTECTIVE_STOP,
     PrimaryBase,
     ProgramWatch,
+    Subscription,
     deadline_after,
     prepare_program,
     script_bytes,
@@ -29,7 +30,7 @@ from urwire.primary.session import (
 from urwire.procedure import Clock
 from urwire.twin import Preset, procedure
 
-__all__ = ["Locked", "PrimaryMethods", "Send", "Until"]
+__all__ = ["Locked", "PrimaryMethods", "Send", "Until", "next_message"]
 
 T = TypeVar("T")
 
@@ -63,6 +64,15 @@ class Until:
 
 
 Procedure = Generator[Send | Locked | Until | Clock, Any, T]
+
+
+def next_message(sub: Subscription[T], end: type[Exception]) -> T | None:
+    """A message iterator's next message, None while none has come; raises ``end`` once the
+    subscription has ended and its queue is drained."""
+    message = sub.poll()
+    if message is None and sub.finished:
+        raise end
+    return message
 
 
 class PrimaryMethods(PrimaryBase):
