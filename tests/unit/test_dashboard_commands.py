@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import datetime
+import json
 from typing import Any
 
 import pytest
@@ -594,3 +595,32 @@ def test_reply_texts_are_filled_from_the_table_patterns() -> None:
     for pattern in (r"(true|false)(?: .*)?", r"(?:Program|Robot) running: (true|false)", "plain"):
         with pytest.raises(InvalidValueError, match="not literal text around a value"):
             r.fill(pattern, "x")
+
+
+def test_the_table_file_is_checked_entry_by_entry() -> None:
+    good = {"constant": "X", "name": "x", "text": "x", "cb3": None, "eseries": "5.0", "doc": "d."}
+    table = c.command_table(json.dumps({"commands": [{**good, "success_text": "ok"}]}))
+    assert table["X"].interpret("ok") is None and table["X"].usage == "x"
+    bad = [
+        ({**good}, "needs success patterns or a success_text"),
+        ({**good, "success_text": "ok", "colour": 1}, r"unknown keys \['colour'\]"),
+        ({"name": "x", "success_text": "ok"}, r"missing keys \['constant', 'text'"),
+        ({**good, "success_text": "ok", "parser": "nope"}, "parser 'nope' is not one of"),
+        ({**good, "success_text": "ok", "wait_for": ["soon"]}, "wait_for 'soon' is not one of"),
+        ({**good, "success": ["("]}, "error"),
+        ({**good, "success_text": "ok", "timeout_class": "SLOW"}, "KeyError: 'SLOW'"),
+    ]
+    for entry, problem in bad:
+        with pytest.raises(InvalidValueError, match=problem):
+            c.command_table(json.dumps({"commands": [entry]}))
+    with pytest.raises(InvalidValueError, match="given twice"):
+        c.command_table(json.dumps({"commands": [{**good, "success_text": "ok"}] * 2}))
+    with pytest.raises(InvalidValueError, match="not a table"):
+        c.command_table("[]")
+
+
+def test_every_entry_is_a_module_constant_and_unknown_names_are_attribute_errors() -> None:
+    assert [c.CONSTANTS[name] for name in c.CONSTANTS] == list(COMMANDS)
+    assert c.POWER_ON is c.COMMANDS_BY_NAME["power_on"] and c.ROBOTMODE.name == "robot_mode"
+    with pytest.raises(AttributeError, match="'NO_SUCH_COMMAND'"):
+        c.NO_SUCH_COMMAND  # noqa: B018

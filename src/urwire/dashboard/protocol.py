@@ -22,6 +22,22 @@ from urwire.enums import ProgramState
 from urwire.errors import DashboardError, InvalidValueError, RemoteProtocolError, VersionError
 from urwire.version import ControllerVersion
 
+__all__ = [
+    "DASHBOARD_PORT",
+    "DEFAULT_MAX_LINE_LENGTH",
+    "DEFAULT_WAIT_TIMEOUT",
+    "GREETING",
+    "POLL_INTERVAL",
+    "DashboardCommand",
+    "LineBuffer",
+    "PolyscopeVersion",
+    "ProgramStateReply",
+    "TimeoutClass",
+    "UserRole",
+    "WaitCondition",
+    "encode_line",
+]
+
 T = TypeVar("T")
 
 DASHBOARD_PORT = 29999

@@ -4,8 +4,9 @@ The transports only open and close connections, move bytes, sleep and read their
 :class:`DashboardSession` holds the rest: the settings, the :class:`~urwire.dashboard.tracker.
 ReplyTracker`, the controller version that gates commands, and the policy, written once as
 *procedures*: generators that yield a request (:class:`Open`, :class:`Close`, :class:`Drain`,
-:class:`Exchange`, :class:`Sleep`, :class:`Clock`) and are sent its result, as the RTDE session
-does (:mod:`urwire.rtde.session`).
+:class:`Exchange`, and the shared :class:`~urwire.procedure.Sleep` (which the clients perform
+without holding their lock) and :class:`~urwire.procedure.Clock`) and are sent its result, as the
+RTDE session does (:mod:`urwire.rtde.session`).
 
 Reply matching: before a command is sent, everything the connection has already received is fed
 to the tracker (:class:`Drain`) and attributed to earlier commands or dropped as stray, so a stray
@@ -36,7 +37,7 @@ from urwire import errors
 from urwire.client_base import ClientBase
 from urwire.dashboard import commands as cmd
 from urwire.dashboard.tracker import DiscardedLine, PendingReply, ReplyTracker
-from urwire.procedure import Run
+from urwire.procedure import Clock, Run, Sleep
 from urwire.version import ControllerVersion
 
 __all__ = [
@@ -95,18 +96,6 @@ class Exchange:
     data: bytes
     pending: PendingReply
     timeout: float
-
-
-@dataclass(frozen=True, slots=True)
-class Sleep:
-    """Wait ``seconds`` without holding the client's lock; the result is None."""
-
-    seconds: float
-
-
-@dataclass(frozen=True, slots=True)
-class Clock:
-    """The result is the transport's monotonic clock, in seconds."""
 
 
 Request = Open | Close | Drain | Exchange | Sleep | Clock

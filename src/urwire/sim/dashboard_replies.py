@@ -14,13 +14,7 @@ from collections.abc import Callable
 from typing import Any
 
 from urwire.dashboard import commands as cmd
-from urwire.dashboard.commands import (
-    SET_OPERATIONAL_MODE,
-    SET_USER_ROLE,
-    DashboardCommand,
-    PolyscopeVersion,
-    UserRole,
-)
+from urwire.dashboard.commands import DashboardCommand, PolyscopeVersion, UserRole
 from urwire.enums import OperationalMode, ProgramState, RobotMode, SafetyMode, SafetyStatus
 from urwire.errors import InvalidValueError
 from urwire.version import ControllerVersion
@@ -158,7 +152,7 @@ def format_operational_mode(mode: OperationalMode) -> str:
 
 def format_operational_mode_set(mode: OperationalMode | str) -> str:
     """``Operational mode 'manual' is set`` (the case of the mode as sent)."""
-    return f"Operational mode '{SET_OPERATIONAL_MODE.argument_text(str(mode))}' is set"
+    return f"Operational mode '{cmd.SET_OPERATIONAL_MODE.argument_text(str(mode))}' is set"
 
 
 def format_operational_mode_cleared(current: OperationalMode) -> str:
@@ -173,7 +167,7 @@ def format_user_role(role: UserRole) -> str:
 
 
 def format_user_role_set(role: UserRole | str) -> str:
-    return fill(SET_USER_ROLE.success[0].pattern, SET_USER_ROLE.argument_text(str(role)))
+    return fill(cmd.SET_USER_ROLE.success[0].pattern, cmd.SET_USER_ROLE.argument_text(str(role)))
 
 
 def format_no_log_message() -> str:
