@@ -176,39 +176,24 @@ def _user_role(value: str) -> str:
 # -- wait conditions (``wait_for``: a name and its arguments); the queries are table entries
 
 
-@_named(_WAITS)
-def _robot_mode_is(*names: str) -> WaitFor:
-    modes = tuple(RobotMode[name] for name in names)
-    description = f"robot mode {' or '.join(names)}"
-
-    def condition(_: str | None) -> WaitCondition[Any]:
-        return WaitCondition(CONSTANTS["ROBOTMODE"], lambda mode: mode in modes, description)
-
-    return condition
+_STATES: dict[str, type[Enum]] = {
+    "robot_mode": RobotMode,
+    "safety_mode": SafetyMode,
+    "program_state": ProgramState,
+}
 
 
 @_named(_WAITS)
-def _safety_mode_is(name: str) -> WaitFor:
-    wanted = SafetyMode[name]
+def _state_is(query: str, *names: str) -> WaitFor:
+    """Poll the command ``query`` until the state it reports is one of the members ``names``."""
+    members = tuple(_STATES[query][name] for name in names)
+    description = f"{query.replace('_', ' ')} {' or '.join(names)}"
+
+    def accept(value: Any) -> bool:
+        return (value.state if isinstance(value, ProgramStateReply) else value) in members
 
     def condition(_: str | None) -> WaitCondition[Any]:
-        return WaitCondition(
-            CONSTANTS["SAFETYMODE"], lambda mode: mode is wanted, f"safety mode {name}"
-        )
-
-    return condition
-
-
-@_named(_WAITS)
-def _program_state_is(name: str) -> WaitFor:
-    state = ProgramState[name]
-
-    def condition(_: str | None) -> WaitCondition[Any]:
-        return WaitCondition(
-            CONSTANTS["PROGRAM_STATE"],
-            lambda reply: reply.state is state,
-            f"program state {state.value}",
-        )
+        return WaitCondition(COMMANDS_BY_NAME[query], accept, description)
 
     return condition
 
@@ -223,7 +208,9 @@ def _program_loaded() -> WaitFor:
                 reply.state is ProgramState.STOPPED and posixpath.basename(reply.program) == wanted
             )
 
-        return WaitCondition(CONSTANTS["PROGRAM_STATE"], accept, f"program state STOPPED {wanted}")
+        return WaitCondition(
+            COMMANDS_BY_NAME["program_state"], accept, f"program state STOPPED {wanted}"
+        )
 
     return condition
 
