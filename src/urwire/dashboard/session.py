@@ -31,7 +31,7 @@ import contextlib
 from collections import deque
 from collections.abc import Generator
 from dataclasses import dataclass
-from typing import Any, Generic, TypeVar, overload
+from typing import Any, TypeVar
 
 from urwire import errors
 from urwire.client_base import ClientBase
@@ -363,20 +363,6 @@ class DashboardSession:
                 self.version_info = cmd.POLYSCOPE_VERSION.interpret(reply)
 
 
-class _FromSession(Generic[T]):
-    """A read-only attribute of a dashboard client: its session's attribute of the same name."""
-
-    def __set_name__(self, owner: type, name: str) -> None:
-        self.name = name
-
-    @overload
-    def __get__(self, client: None, owner: type) -> _FromSession[T]: ...
-    @overload
-    def __get__(self, client: DashboardBase, owner: type | None = None) -> T: ...
-    def __get__(self, client: DashboardBase | None, owner: type | None = None) -> Any:
-        return self if client is None else getattr(client._session, self.name)
-
-
 class DashboardBase(ClientBase):
     """What the blocking and asyncio dashboard clients share: the session, read as properties.
 
@@ -409,12 +395,20 @@ class DashboardBase(ClientBase):
             raise errors.InvalidValueError(f"timeout must be positive, not {value}")
         self._session.timeout = value
 
-    version_info: _FromSession[cmd.PolyscopeVersion | None] = _FromSession()
-    """The controller's ``PolyscopeVersion`` as read on connect (None if it did not answer)."""
-    controller_version: _FromSession[ControllerVersion | None] = _FromSession()
-    """The software version commands are gated by (None: not known, nothing is gated)."""
-    discarded: _FromSession[deque[DiscardedLine]] = _FromSession()
-    """Lines received that answered no waiting command (strays, late replies), bounded."""
+    @property
+    def version_info(self) -> cmd.PolyscopeVersion | None:
+        """The controller's ``PolyscopeVersion`` as read on connect (None if it did not answer)."""
+        return self._session.version_info
+
+    @property
+    def controller_version(self) -> ControllerVersion | None:
+        """The software version commands are gated by (None: not known, nothing is gated)."""
+        return self._session.controller_version
+
+    @property
+    def discarded(self) -> deque[DiscardedLine]:
+        """Lines received that answered no waiting command (strays, late replies), bounded."""
+        return self._session.discarded
 
 
 def _show(value: Any) -> str:
