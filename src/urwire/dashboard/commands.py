@@ -11,13 +11,14 @@ The simulator uses the same table to parse incoming command lines; its reply tex
 ``constant`` (``commands.POWER_ON``).
 
 The keys of an entry: ``constant``, ``name`` (of the client method), ``text`` (the words sent),
-``argument`` (its placeholder, if it takes one), ``cb3`` / ``eseries`` (first version with it, null:
-not on that series), ``success`` (reply patterns; default: ``success_text`` as it is),
-``success_text`` (the fixed success reply, if there is one), ``failure`` (its own failure patterns;
-the generic ones are added), ``parser`` (the name of a result parser below; default ``none``),
-``timeout_class``, ``idempotent``, ``normalize_argument`` (a normaliser's name), ``wait_for`` (a
-wait condition's name and its arguments), ``doc``, ``returns`` and ``argument_type`` (the client
-method's docstring and annotations) and ``note`` (for readers only).
+``argument`` (its placeholder, if it takes one), ``cb3`` / ``eseries`` (first version with it,
+null: not on that series), ``success`` (reply patterns; default: ``success_text`` as it is),
+``success_text`` (the fixed success reply, if there is one), ``failure`` (its own failure
+patterns; the generic ones are added), ``parser`` (a result parser below by name, or the enum
+whose member the reply names; default ``none``), ``timeout_class``, ``idempotent``,
+``normalize_argument`` (a normaliser's name), ``wait_for`` (a wait condition's name and its
+arguments), ``doc``, ``returns`` and ``argument_type`` (the client method's docstring and
+annotations) and ``note`` (for readers only).
 """
 
 from __future__ import annotations
@@ -321,7 +322,7 @@ COMMANDS: tuple[DashboardCommand[Any], ...] = tuple(CONSTANTS.values())
 COMMANDS_BY_NAME: dict[str, DashboardCommand[Any]] = {c.name: c for c in COMMANDS}
 
 
-def __getattr__(name: str) -> protocol.DashboardCommand[Any]:
+def __getattr__(name: str) -> DashboardCommand[Any]:
     """``commands.POWER_ON``: the table entry of that constant."""
     try:
         return CONSTANTS[name]
