@@ -620,7 +620,8 @@ def test_the_table_file_is_checked_entry_by_entry() -> None:
 
 
 def test_every_entry_is_a_module_constant_and_unknown_names_are_attribute_errors() -> None:
-    assert [c.CONSTANTS[name] for name in c.CONSTANTS] == list(COMMANDS)
+    assert all(getattr(c, constant) is entry for constant, entry in c.CONSTANTS.items())
+    assert len(c.CONSTANTS) == len(c.COMMANDS_BY_NAME) == len(COMMANDS) == 36
     assert c.POWER_ON is c.COMMANDS_BY_NAME["power_on"] and c.ROBOTMODE.name == "robot_mode"
     with pytest.raises(AttributeError, match="'NO_SUCH_COMMAND'"):
         c.NO_SUCH_COMMAND  # noqa: B018
