@@ -759,15 +759,15 @@ def test_reference_stream_has_every_kind_of_event() -> None:
     assert kinds == [
         "ProtocolVersionAccepted",
         "TextMessage",
-        "ControllerVersionReceived",
+        "ControllerVersionReply",
         "OutputsConfigured",
         "InputsConfigured",
-        "Started",
+        "StartReply",
         "data",
         "data",
         "TextMessage",
         "data",
-        "Paused",
+        "PauseReply",
     ]
 
 

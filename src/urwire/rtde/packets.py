@@ -90,8 +90,14 @@ class InputData:
 
 
 @dataclass(frozen=True, slots=True)
-class ProtocolVersionReply:
+class _Verdict:
+    """A reply that only says whether the controller accepted the request."""
+
     accepted: bool
+
+
+class ProtocolVersionReply(_Verdict):
+    __slots__ = ()
 
 
 @dataclass(frozen=True, slots=True)
@@ -111,14 +117,12 @@ class SetupInputsReply:
     types: tuple[str, ...]
 
 
-@dataclass(frozen=True, slots=True)
-class StartReply:
-    accepted: bool
+class StartReply(_Verdict):
+    __slots__ = ()
 
 
-@dataclass(frozen=True, slots=True)
-class PauseReply:
-    accepted: bool
+class PauseReply(_Verdict):
+    __slots__ = ()
 
 
 @dataclass(frozen=True, slots=True)
@@ -146,16 +150,11 @@ class TextMessage:
             return f"LEVEL_{self.level}"
 
 
-Request = (
-    RequestProtocolVersion
-    | GetControllerVersion
-    | SetupOutputs
-    | SetupInputs
-    | Start
-    | Pause
-    | InputData
-    | TextMessage
+AnsweredRequest = (
+    RequestProtocolVersion | GetControllerVersion | SetupOutputs | SetupInputs | Start | Pause
 )
+"""The requests the controller answers with a package of the same type."""
+Request = AnsweredRequest | InputData | TextMessage
 Reply = (
     ProtocolVersionReply
     | ControllerVersionReply

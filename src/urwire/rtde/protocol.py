@@ -28,6 +28,7 @@ from urwire.rtde import fields as catalog
 from urwire.rtde.packets import (
     HEADER_SIZE,
     PACKAGE_NAMES,
+    AnsweredRequest,
     ControllerVersionReply,
     GetControllerVersion,
     InputData,
@@ -141,9 +142,10 @@ class ProtocolVersionAccepted:
     accepted: bool
 
 
-@dataclass(frozen=True, slots=True)
-class ControllerVersionReceived:
-    version: ControllerVersion
+# A reply with nothing for the connection to add is its own event.
+ControllerVersionReceived = ControllerVersionReply
+Started = StartReply
+Paused = PauseReply
 
 
 @dataclass(frozen=True, slots=True)
@@ -182,16 +184,6 @@ class InputsConfigured:
             f"the controller refused input recipe {', '.join(self.names)} "
             f"(id {self.recipe_id}, types {', '.join(self.types)})"
         )
-
-
-@dataclass(frozen=True, slots=True)
-class Started:
-    accepted: bool
-
-
-@dataclass(frozen=True, slots=True)
-class Paused:
-    accepted: bool
 
 
 def _failed(names: tuple[str, ...], types: tuple[str, ...], marker: str) -> list[str]:
@@ -422,7 +414,7 @@ class ClientConnection:
             return ProtocolVersionAccepted(request.version, reply.accepted)
         if isinstance(reply, ControllerVersionReply):
             self.controller_version = reply.version
-            return ControllerVersionReceived(reply.version)
+            return reply
         if isinstance(reply, SetupOutputsReply):
             assert isinstance(request, SetupOutputs)
             return self._outputs_configured(request, reply)
@@ -431,11 +423,11 @@ class ClientConnection:
             return self._inputs_configured(request, reply)
         if isinstance(reply, StartReply):
             self.started = self.started or reply.accepted
-            return Started(reply.accepted)
+            return reply
         if isinstance(reply, PauseReply):
             if reply.accepted:
                 self.started = False
-            return Paused(reply.accepted)
+            return reply
         raise RemoteProtocolError(f"unexpected package {reply!r}")  # pragma: no cover
 
     def _outputs_configured(
@@ -487,16 +479,7 @@ class InputsReceived:
     package: DataPackage
 
 
-ServerEvent = (
-    RequestProtocolVersion
-    | GetControllerVersion
-    | SetupOutputs
-    | SetupInputs
-    | Start
-    | Pause
-    | TextMessage
-    | InputsReceived
-)
+ServerEvent = AnsweredRequest | TextMessage | InputsReceived
 
 
 class ServerConnection:
