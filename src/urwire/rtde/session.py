@@ -417,9 +417,21 @@ class ClientSession:
         return max(1, math.floor(maximum / frequency)) / maximum
 
 
-class RTDEBase(ClientBase):
+@dataclass(eq=False, repr=False)
+class ConnectionSettings:
+    """Where an RTDE client connects, how long it waits, whether and how long it reconnects."""
+
+    host: str
+    port: int
+    timeout: float
+    auto_reconnect: bool
+    reconnect_timeout: float
+
+
+class RTDEBase(ConnectionSettings, ClientBase):
     """What the blocking and asyncio RTDE clients share: settings, the session, why it broke.
 
+    The settings are plain attributes (``client.timeout``...), read on every receive.
     The transports add the connection (``connected``), the I/O and the reconnecting.
     """
 
@@ -434,11 +446,7 @@ class RTDEBase(ClientBase):
         reconnect_timeout: float = DEFAULT_RECONNECT_TIMEOUT,
         message_log_size: int = DEFAULT_MESSAGE_LOG,
     ) -> None:
-        self.host = host
-        self.port = port
-        self.timeout = timeout
-        self.auto_reconnect = auto_reconnect
-        self.reconnect_timeout = reconnect_timeout
+        super().__init__(host, port, timeout, auto_reconnect, reconnect_timeout)
         self._session = ClientSession(protocol_version, message_log_size)
         self._lost: BaseException | None = None  # why the connection broke, until reconnected
         self._lost_at = 0.0
