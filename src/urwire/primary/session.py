@@ -18,6 +18,7 @@ import re
 import weakref
 from collections import deque
 from collections.abc import Callable, Iterable
+from dataclasses import KW_ONLY, dataclass
 from typing import Any, Generic, TypeVar
 
 from urwire import errors
@@ -103,6 +104,7 @@ _C = TypeVar("_C")
 # --- errors ----------------------------------------------------------------------------------
 
 
+@dataclass(eq=False, repr=False)
 class ProgramError(errors.ScriptError):
     """A program sent with ``run_script`` failed.
 
@@ -110,29 +112,22 @@ class ProgramError(errors.ScriptError):
     ``code`` when it reported an ERROR_CODE. ``message`` is the robot message that said so.
     """
 
-    def __init__(
-        self,
-        program: str,
-        text: str,
-        message: RobotMessage,
-        *,
-        line: int | None = None,
-        column: int | None = None,
-        code: int | None = None,
-    ) -> None:
-        if line is not None:
-            where = f"line {line}, column {column}: "
-        elif code is not None:
-            where = f"C{code}: "
+    program: str
+    text: str
+    message: RobotMessage
+    _: KW_ONLY
+    line: int | None = None
+    column: int | None = None
+    code: int | None = None
+
+    def __post_init__(self) -> None:
+        if self.line is not None:
+            where = f"line {self.line}, column {self.column}: "
+        elif self.code is not None:
+            where = f"C{self.code}: "
         else:
             where = ""
-        super().__init__(f"program {program!r} failed: {where}{text}")
-        self.program = program
-        self.text = text
-        self.message = message
-        self.line = line
-        self.column = column
-        self.code = code
+        super().__init__(f"program {self.program!r} failed: {where}{self.text}")
 
 
 # --- script text -----------------------------------------------------------------------------
