@@ -199,23 +199,24 @@ class PrimaryMessageType(IntEnum):
     DISCONNECT = 255
 
 
-class ProgramState(str, Enum):
+class WordEnum(str, Enum):
+    """A text enum that prints as its value: the word the controller sends."""
+
+    def __str__(self) -> str:
+        return str(self.value)
+
+
+class ProgramState(WordEnum):
     """Program state as the dashboard server reports it (``programState``)."""
 
     STOPPED = "STOPPED"
     PLAYING = "PLAYING"
     PAUSED = "PAUSED"
 
-    def __str__(self) -> str:
-        return self.value
 
-
-class OperationalMode(str, Enum):
+class OperationalMode(WordEnum):
     """Operational mode as the dashboard server reports it (``get operational mode``)."""
 
     MANUAL = "MANUAL"
     AUTOMATIC = "AUTOMATIC"
     NONE = "NONE"
-
-    def __str__(self) -> str:
-        return self.value
