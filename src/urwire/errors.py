@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import builtins
 from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
 
 
 class Error(Exception):
@@ -125,13 +126,15 @@ class SetupError(Error):
     """The controller refused a setup request."""
 
 
+@dataclass(eq=False, repr=False)
 class DashboardError(Error):
     """The dashboard server answered a command with a failure."""
 
-    def __init__(self, command: str, reply: str) -> None:
-        super().__init__(f"dashboard server refused {command!r}: {reply}")
-        self.command = command
-        self.reply = reply
+    command: str
+    reply: str
+
+    def __post_init__(self) -> None:
+        super().__init__(f"dashboard server refused {self.command!r}: {self.reply}")
 
 
 class ScriptError(Error):
@@ -142,27 +145,31 @@ class MissingDependencyError(Error, ImportError):
     """An optional dependency needed for this feature is not installed; the message says how."""
 
 
+@dataclass(eq=False, repr=False)
 class RobotAPIError(Error):
     """The PolyScope X Robot API refused a request; the message says which one and why."""
 
-    def __init__(self, operation: str, status: int, reason: str) -> None:
-        super().__init__(f"Robot API refused {operation} (HTTP {status}): {reason}")
-        self.operation = operation
-        self.status = status
-        self.reason = reason
+    operation: str
+    status: int
+    reason: str
+
+    def __post_init__(self) -> None:
+        super().__init__(f"Robot API refused {self.operation} (HTTP {self.status}): {self.reason}")
 
 
 class RobotAPIVersionError(VersionError):
     """The controller's Robot API version does not have the endpoint asked for."""
 
 
+@dataclass(eq=False, repr=False)
 class InterpreterError(Error):
     """Interpreter mode (port 30020) discarded a statement; the message carries its reason."""
 
-    def __init__(self, statement: str, reason: str) -> None:
-        super().__init__(f"interpreter mode discarded {statement!r}: {reason}")
-        self.statement = statement
-        self.reason = reason
+    statement: str
+    reason: str
+
+    def __post_init__(self) -> None:
+        super().__init__(f"interpreter mode discarded {self.statement!r}: {self.reason}")
 
 
 # Moving the robot (urwire.control) ---------------------------------------------------------------
