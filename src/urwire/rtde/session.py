@@ -5,7 +5,7 @@ setup to repeat after a reconnect, the input values held per recipe, the package
 message log and the gap accounting. Multi-step exchanges (the handshake, a setup, the replay after
 a reconnect) are *procedures*: generators that yield a :class:`Request` and are sent its reply, so
 one piece of code drives both transports. :class:`RTDEBase` is the clients' common part that does
-no I/O: their settings and the session's state as attributes.
+no I/O: their settings and the session's state as properties.
 """
 
 from __future__ import annotations
