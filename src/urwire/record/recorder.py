@@ -199,6 +199,31 @@ class RecordSummary:
 _END = object()
 
 
+@dataclass(frozen=True)
+class RecordOptions:
+    """How a :class:`Recorder` runs: the gap column, when it stops, flushing, waiting, progress."""
+
+    gap_column: bool
+    duration: float | None  # controller seconds
+    samples: int | None  # packages
+    flush_interval: float
+    receive_timeout: float | None
+    on_progress: Callable[[Progress], None] | None
+    progress_interval: float  # wall-clock seconds between on_progress calls
+
+    def __post_init__(self) -> None:
+        if self.duration is not None and not self.duration > 0:
+            raise errors.InvalidValueError(f"the duration must be positive, got {self.duration}")
+        if self.samples is not None and self.samples < 1:
+            raise errors.InvalidValueError(
+                f"the sample count must be at least 1, got {self.samples}"
+            )
+        if not self.flush_interval > 0:
+            raise errors.InvalidValueError(
+                f"the flush interval must be positive: {self.flush_interval}"
+            )
+
+
 class Recorder:
     """Record every package of ``source`` (set up with ``recipe`` and started) to ``writer``.
 
@@ -226,21 +251,17 @@ class Recorder:
     ) -> None:
         if "timestamp" not in recipe.layout:
             raise errors.InvalidValueError("the recipe must include timestamp to record")
-        if duration is not None and not duration > 0:
-            raise errors.InvalidValueError(f"the duration must be positive, got {duration}")
-        if samples is not None and samples < 1:
-            raise errors.InvalidValueError(f"the sample count must be at least 1, got {samples}")
-        if not flush_interval > 0:
-            raise errors.InvalidValueError(f"the flush interval must be positive: {flush_interval}")
+        self.options = RecordOptions(
+            gap_column,
+            duration,
+            samples,
+            flush_interval,
+            receive_timeout,
+            on_progress,
+            progress_interval,
+        )
         self.source = source
         self.writer = writer
-        self.gap_column = gap_column
-        self.duration = duration
-        self.samples = samples
-        self.flush_interval = flush_interval
-        self.receive_timeout = receive_timeout
-        self.on_progress = on_progress
-        self.progress_interval = progress_interval
         self.gaps = GapDetector(period)
         rate = 1.0 / period if period else 500.0
         self.queue_size = queue_size or max(1000, round(DEFAULT_QUEUE_SECONDS * rate))
@@ -310,8 +331,8 @@ class Recorder:
 
     def _receive_loop(self, rows: queue.Queue[Any]) -> tuple[StopReason, str]:
         slot, start = self._timestamp_slot, self._values_start
-        gap_column, gaps = self.gap_column, self.gaps
-        duration, samples = self.duration, self.samples
+        options, gaps = self.options, self.gaps
+        gap_column, duration, samples = options.gap_column, options.duration, options.samples
         next_progress = time.monotonic()
         history: deque[tuple[float, int]] = deque(maxlen=16)
         try:
@@ -321,7 +342,7 @@ class Recorder:
                 if self._write_failed.is_set():
                     return StopReason.WRITE_FAILED, self._write_failure()
                 try:
-                    package = self.source.receive(self.receive_timeout)
+                    package = self.source.receive(options.receive_timeout)
                 except errors.TimeoutError as exc:
                     return StopReason.NO_DATA, f"no data: {exc}"
                 except (errors.ConnectionLostError, errors.NotConnectedError) as exc:
@@ -351,11 +372,11 @@ class Recorder:
                 self._count(timestamp)
                 if samples is not None and self.packages >= samples:
                     return StopReason.SAMPLES, f"sample count reached ({samples})"
-                if self.on_progress is not None:
+                if options.on_progress is not None:
                     now = time.monotonic()
                     if now >= next_progress:
-                        next_progress = now + self.progress_interval
-                        self.on_progress(self._progress(now, history))
+                        next_progress = now + options.progress_interval
+                        options.on_progress(self._progress(now, history))
         except KeyboardInterrupt:
             return StopReason.INTERRUPTED, "interrupted (KeyboardInterrupt)"
 
@@ -410,7 +431,7 @@ class Recorder:
 
     def _write_loop(self, rows: queue.Queue[Any]) -> None:
         batch: list[Any] = []
-        interval = self.flush_interval
+        interval = self.options.flush_interval
         next_flush = time.monotonic() + interval
         while True:
             wait = next_flush - time.monotonic()
