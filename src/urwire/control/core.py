@@ -10,7 +10,7 @@ here either: the clients pass the time in.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from urwire import errors
@@ -73,6 +73,7 @@ class ControlSettings:
         )
 
 
+@dataclass(eq=False, slots=True)
 class Tick:
     """One period of :meth:`ControlClient.cycles`: the fresh state and how the loop keeps up.
 
@@ -81,16 +82,10 @@ class Tick:
     period (0 when the loop keeps up); ``overruns`` counts the late periods so far.
     """
 
-    __slots__ = ("index", "late", "overruns", "state")
-
-    def __init__(self, index: int, state: DataPackage, late: int, overruns: int) -> None:
-        self.index = index
-        self.state = state
-        self.late = late
-        self.overruns = overruns
-
-    def __repr__(self) -> str:
-        return f"Tick(index={self.index}, timestamp={self.timestamp:.3f}, late={self.late})"
+    index: int
+    state: DataPackage = field(repr=False)
+    late: int
+    overruns: int
 
     @property
     def timestamp(self) -> float:
@@ -127,14 +122,9 @@ class ControlCore:
         self.robot_mode = 0
         self.safety_mode = 0
         self.runtime_state = 0
-        self._alive = -1
         self._alive_changed_at = 0.0
-        self._exception: RuntimeExceptionMessage | None = None
-        self._replaced_by: str | None = None
-        self._stopped = False
-        self._fault: ErrorCodeMessage | None = None
-        self.started = False  # PROGRAM_XXX_STARTED of the script sent last has arrived
         self.checked: DataPackage | None = None  # the package problem() last found fine
+        self.script_started()
 
     # -- setup ------------------------------------------------------------------------------
 
@@ -152,12 +142,12 @@ class ControlCore:
 
     def script_started(self) -> None:
         """A new script was sent: forget what the previous one said."""
-        self._exception = None
-        self._replaced_by = None
+        self._exception: RuntimeExceptionMessage | None = None
+        self._replaced_by: str | None = None
         self._stopped = False
-        self._fault = None
+        self._fault: ErrorCodeMessage | None = None
         self._alive = -1
-        self.started = False
+        self.started = False  # PROGRAM_XXX_STARTED of the script sent last has arrived
 
     # -- input ------------------------------------------------------------------------------
 
@@ -424,19 +414,20 @@ class ControlCore:
         return max(1, round(self.settings.idle_timeout / self.period))
 
 
+@dataclass(eq=False)
 class StallWatch:
     """Notices a motion that makes no progress (the speed slider at 0, say) for ``limit`` s.
 
     Progress is the script's path fraction plus the joints' speeds: either moving counts.
+    ``since``: when it was last seen to move (at first: when the watch started).
     """
 
-    def __init__(self, core: ControlCore, spec: Spec, seq: int, limit: float, now: float) -> None:
-        self.core = core
-        self.spec = spec
-        self.seq = seq
-        self.limit = limit
-        self._marker = -1.0
-        self._since = now
+    core: ControlCore
+    spec: Spec
+    seq: int
+    limit: float
+    since: float
+    _marker: float = field(default=-1.0, init=False)
 
     def check(self, now: float) -> None:
         """Raise :class:`~urwire.errors.TimeoutError` if nothing moved for ``limit`` s."""
@@ -445,8 +436,8 @@ class StallWatch:
             return
         marker = self.core.progress(self.seq) + sum(abs(v) for v in package.actual_qd)
         if marker != self._marker:
-            self._marker, self._since = marker, now
-        elif now - self._since > self.limit:
+            self._marker, self.since = marker, now
+        elif now - self.since > self.limit:
             raise errors.TimeoutError(
                 f"{self.spec.name} made no progress for {self.limit:g} s "
                 "(is the speed slider at 0?)"

@@ -112,7 +112,19 @@ Procedure = Generator[Request, Any, T]
 Condition = Callable[[float], bool]  # given the time
 
 
-class ControlBase:
+@dataclass(eq=False, repr=False)
+class ControlOptions:
+    """The arguments of a control client that it keeps as given (its public attributes)."""
+
+    host: str
+    timeout: float
+    rtde_port: int
+    primary_port: int
+    dashboard_port: int | None
+    upload: bool
+
+
+class ControlBase(ControlOptions):
     """The constructor, settings and procedures of both control clients.
 
     ``registers``: ``"upper"`` (24-47, the default) or ``"lower"`` (0-23). ``upload``: send the
@@ -135,12 +147,9 @@ class ControlBase:
         upload: bool = True,
         stop_script_on_close: bool = True,
     ) -> None:
-        self.host = host
-        self.timeout = timeout
-        self.rtde_port = rtde_port
-        self.primary_port = primary_port
-        self.dashboard_port = dashboard_port
-        self.upload = upload
+        ControlOptions.__init__(
+            self, host, timeout, rtde_port, primary_port, dashboard_port, upload
+        )
         settings = ControlSettings.checked(
             registers, stream_timeout, idle_timeout, watchdog_decel, stop_script_on_close
         )
