@@ -112,6 +112,24 @@ Procedure = Generator[Request, Any, T]
 Condition = Callable[[float], bool]  # given the time
 
 
+@dataclass(frozen=True)
+class Watch:
+    """What a wait raises on, besides its timeout, and how it looks.
+
+    ``script``, ``robot``: a problem of the control script, of the robot (``during``: the
+    command it interrupts); ``poll_first``: take the robot messages before each look at the
+    condition (they decide it).
+    """
+
+    script: bool = True
+    robot: bool = True
+    during: str | None = None
+    poll_first: bool = False
+
+
+WATCH_ALL = Watch()
+
+
 @dataclass(eq=False, repr=False)
 class ControlOptions:
     """The arguments of a control client that it keeps as given (its public attributes)."""
@@ -195,7 +213,7 @@ class ControlBase(ControlOptions):
                 lambda _: self._core.alive(),
                 self.timeout,
                 "the running control script",
-                check_script=False,
+                Watch(script=False),
             )
             self._core.adopt_script()
 
@@ -235,8 +253,7 @@ class ControlBase(ControlOptions):
             lambda _: core.script_running(before),
             self.timeout,
             "the control script to start",
-            check_script=False,
-            poll_first=True,
+            Watch(script=False, poll_first=True),
         )
         core.adopt_script()
 
@@ -264,8 +281,7 @@ class ControlBase(ControlOptions):
             lambda _: self._core.robot_error(None) is None,
             max(0.1, deadline - (yield Clock())),
             "the robot to be ready to move",
-            check_script=False,
-            check_robot=False,
+            Watch(script=False, robot=False),
         )
         yield from self._uploading()
 
@@ -328,7 +344,7 @@ class ControlBase(ControlOptions):
             lambda _: self._core.acknowledged(spec, seq),
             self.timeout,
             f"the control script to acknowledge {spec.name}",
-            during=during,
+            Watch(during=during),
         )
         return seq, self._core.accepted(spec, seq)
 
@@ -345,33 +361,26 @@ class ControlBase(ControlOptions):
             return False
 
         limit = float("inf") if timeout is None else timeout
-        yield from self._waiting(finished, limit, spec.name, during=spec.name)
+        yield from self._waiting(finished, limit, spec.name, Watch(during=spec.name))
         core.check_motion_end(spec, seq)
 
     def _waiting(
-        self,
-        condition: Condition,
-        timeout: float,
-        what: str,
-        *,
-        check_script: bool = True,
-        check_robot: bool = True,
-        during: str | None = None,
-        poll_first: bool = False,
+        self, condition: Condition, timeout: float, what: str, watch: Watch = WATCH_ALL
     ) -> Procedure[None]:
         """Take packages until ``condition(now)``; raise on a problem or after ``timeout``."""
         core = self._core
         deadline = (yield Clock()) + timeout
+        during = watch.during
         while True:
-            if poll_first:
+            if watch.poll_first:
                 yield PollMessages(force=True)
             if condition((yield Clock())):
                 return
-            if check_robot:
+            if watch.robot:
                 error = core.robot_error(during)
                 if error is not None:
                     raise error
-            if check_script:
+            if watch.script:
                 yield PollMessages()
                 yield from self._raising_explained(core.script_error(), during)
             remaining = deadline - (yield Clock())
