@@ -37,14 +37,13 @@ from urwire.control.protocol import Command, Feedback, Status
 from urwire.control.session import (
     Call,
     Clock,
-    ListenMessages,
+    Listen,
     NextPackage,
     Open,
     Pause,
     Procedure,
     Request,
     Sleep,
-    StartReader,
 )
 from urwire.dashboard.aio import AsyncDashboardClient
 from urwire.primary.aio import AsyncPrimaryClient
@@ -290,15 +289,15 @@ class AsyncControlClient(ControlMethods, Awaiting, AsyncConnectOnEnter):
             await asyncio.sleep(request.seconds)
         elif isinstance(request, Open):
             await self._open(request)
-        elif isinstance(request, ListenMessages):
+        elif isinstance(request, Listen):
+            if self._reader is None:
+                self._reader = asyncio.ensure_future(self._read_loop())
             await self._end_task(self._listener)
             stream = self._primary_client().messages(
                 timeout=math.inf, kind=(KeyMessage, RuntimeExceptionMessage, ErrorCodeMessage)
             )
             self._listener = asyncio.ensure_future(self._listen(stream))
-        elif isinstance(request, StartReader):
-            self._reader = asyncio.ensure_future(self._read_loop())
-        # Refresh and PollMessages: the reader and listener tasks take everything as it comes.
+        # Refresh: the reader and listener tasks take everything as it comes.
         return None
 
     async def _open(self, request: Open) -> None:

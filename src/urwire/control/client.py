@@ -27,7 +27,7 @@ from urwire.control.protocol import (
     Command,
     Feedback,
 )
-from urwire.control.session import Call, ListenMessages, NextPackage, Open, Procedure
+from urwire.control.session import Call, Listen, NextPackage, Open, Procedure
 from urwire.dashboard.client import DashboardClient
 from urwire.primary.client import MessageStream, PrimaryClient
 from urwire.primary.messages import ErrorCodeMessage, KeyMessage, RuntimeExceptionMessage
@@ -72,10 +72,8 @@ class ControlClient(ControlMethods, Blocking, ConnectOnEnter):
             Call: self._call,
             Open: self._open,
             NextPackage: self._next_package,
-            session.Refresh: lambda _: self._refresh(),
-            session.PollMessages: lambda request: self._poll_messages(request.force),
-            ListenMessages: self._listen_messages,
-            session.StartReader: lambda _: None,  # the blocking client reads as it waits
+            session.Refresh: self._take_arrived,
+            Listen: self._listen,
             session.Sleep: lambda request: time.sleep(request.seconds),
             session.Pause: lambda request: self._pause(request.seconds),
             session.Clock: lambda _: time.monotonic(),
@@ -227,7 +225,7 @@ class ControlClient(ControlMethods, Blocking, ConnectOnEnter):
         self._core.absorb(self._rtde_client().receive(request.timeout))
         self._beat_if_quiet()
 
-    def _listen_messages(self, request: ListenMessages) -> None:
+    def _listen(self, request: Listen) -> None:
         if self._messages is not None:
             self._messages.close()
         self._messages = self._primary_client().messages(
@@ -287,12 +285,19 @@ class ControlClient(ControlMethods, Blocking, ConnectOnEnter):
             self._rtde_client().send(recipe, self._core.session.beat())
             self._last_send = now
 
-    def _refresh(self) -> None:
-        """Take the packages that arrived (the newest is the state); wait if none yet."""
+    def _refresh(self, force: bool = False) -> None:
+        """Take the packages that arrived (the newest is the state; wait if none yet) and the
+        robot messages."""
         with self._lock:
             rtde = self._rtde_client()
             self._core.absorb(rtde.receive_latest(self.timeout))
-            self._poll_messages()
+            self._poll_messages(force)
+
+    def _take_arrived(self, request: session.Refresh) -> None:
+        if request.packages:
+            self._refresh(request.force)
+        else:
+            self._poll_messages(request.force)
 
     def _poll_messages(self, force: bool = False) -> None:
         now = time.monotonic()

@@ -38,14 +38,12 @@ __all__ = [
     "Call",
     "Clock",
     "ControlBase",
-    "ListenMessages",
+    "Listen",
     "NextPackage",
     "Open",
     "Pause",
-    "PollMessages",
     "Refresh",
     "Sleep",
-    "StartReader",
 ]
 
 T = TypeVar("T")
@@ -78,24 +76,18 @@ class NextPackage:
 
 @dataclass(frozen=True)
 class Refresh:
-    """Take what arrived, the newest package being the state (asyncio's reader already does)."""
+    """Take what arrived (asyncio's reader and listener tasks already do): the RTDE packages,
+    the newest being the state (``packages=False``: not them), and the robot messages (the
+    blocking client looks at most every 20 ms, unless ``force``)."""
 
-
-@dataclass(frozen=True)
-class PollMessages:
-    """Feed the robot messages that arrived to the core (asyncio's listener already does)."""
-
+    packages: bool = True
     force: bool = False
 
 
 @dataclass(frozen=True)
-class ListenMessages:
-    """Start taking robot messages afresh (for the script about to be sent)."""
-
-
-@dataclass(frozen=True)
-class StartReader:
-    """Start the background reader (asyncio; the blocking client reads as it waits)."""
+class Listen:
+    """Take the robot messages afresh from now on (for the script about to be sent); asyncio
+    also starts its background reader of RTDE packages (the blocking client reads as it waits)."""
 
 
 @dataclass(frozen=True)
@@ -105,9 +97,7 @@ class Pause:
     seconds: float
 
 
-Request = (
-    Call | Open | NextPackage | Refresh | PollMessages | ListenMessages | StartReader | Sleep
-) | (Pause | Clock)
+Request = Call | Open | NextPackage | Refresh | Listen | Sleep | Pause | Clock
 Procedure = Generator[Request, Any, T]
 Condition = Callable[[float], bool]  # given the time
 
@@ -204,11 +194,10 @@ class ControlBase(ControlOptions):
         error = self._core.robot_error(None)
         if error is not None:
             raise error
-        yield StartReader()
         if self.upload:
             yield from self._uploading()
         else:
-            yield ListenMessages()
+            yield Listen()
             yield from self._waiting(
                 lambda _: self._core.alive(),
                 self.timeout,
@@ -243,7 +232,7 @@ class ControlBase(ControlOptions):
 
     def _uploading(self) -> Procedure[None]:
         """Send the control script and wait until it runs (a running one is replaced)."""
-        yield ListenMessages()
+        yield Listen()
         core = self._core
         core.script_started()
         before = core.alive_before_upload()
@@ -332,7 +321,7 @@ class ControlBase(ControlOptions):
             robot = core.robot_error(during)
             if robot is not None:
                 return robot
-            yield PollMessages(force=True)
+            yield Refresh(packages=False, force=True)
             current = core.script_error()
         return current
 
@@ -373,7 +362,7 @@ class ControlBase(ControlOptions):
         during = watch.during
         while True:
             if watch.poll_first:
-                yield PollMessages(force=True)
+                yield Refresh(packages=False, force=True)
             if condition((yield Clock())):
                 return
             if watch.robot:
@@ -381,7 +370,7 @@ class ControlBase(ControlOptions):
                 if error is not None:
                     raise error
             if watch.script:
-                yield PollMessages()
+                yield Refresh(packages=False)
                 yield from self._raising_explained(core.script_error(), during)
             remaining = deadline - (yield Clock())
             if remaining <= 0:
