@@ -23,12 +23,9 @@ class PathEntry:
         PositionTcpPose = 0
         PositionJoints = 1
 
-    MoveJ = eMoveType.MoveJ
-    MoveL = eMoveType.MoveL
-    MoveP = eMoveType.MoveP
-    MoveC = eMoveType.MoveC
-    PositionTcpPose = ePositionType.PositionTcpPose
-    PositionJoints = ePositionType.PositionJoints
+    # As ur_rtde's binding exports them: the members are attributes of PathEntry too.
+    MoveJ, MoveL, MoveP, MoveC = eMoveType
+    PositionTcpPose, PositionJoints = ePositionType
 
     def __init__(
         self, move_type: eMoveType, position_type: ePositionType, parameters: Sequence[float]
