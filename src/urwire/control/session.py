@@ -38,14 +38,12 @@ __all__ = [
     "Call",
     "Clock",
     "ControlBase",
-    "ListenMessages",
+    "Listen",
     "NextPackage",
     "Open",
     "Pause",
-    "PollMessages",
     "Refresh",
     "Sleep",
-    "StartReader",
 ]
 
 T = TypeVar("T")
@@ -78,24 +76,18 @@ class NextPackage:
 
 @dataclass(frozen=True)
 class Refresh:
-    """Take what arrived, the newest package being the state (asyncio's reader already does)."""
+    """Take what arrived (asyncio's reader and listener tasks already do): the RTDE packages,
+    the newest being the state (``packages=False``: not them), and the robot messages (the
+    blocking client looks at most every 20 ms, unless ``force``)."""
 
-
-@dataclass(frozen=True)
-class PollMessages:
-    """Feed the robot messages that arrived to the core (asyncio's listener already does)."""
-
+    packages: bool = True
     force: bool = False
 
 
 @dataclass(frozen=True)
-class ListenMessages:
-    """Start taking robot messages afresh (for the script about to be sent)."""
-
-
-@dataclass(frozen=True)
-class StartReader:
-    """Start the background reader (asyncio; the blocking client reads as it waits)."""
+class Listen:
+    """Take the robot messages afresh from now on (for the script about to be sent); asyncio
+    also starts its background reader of RTDE packages (the blocking client reads as it waits)."""
 
 
 @dataclass(frozen=True)
@@ -105,14 +97,42 @@ class Pause:
     seconds: float
 
 
-Request = (
-    Call | Open | NextPackage | Refresh | PollMessages | ListenMessages | StartReader | Sleep
-) | (Pause | Clock)
+Request = Call | Open | NextPackage | Refresh | Listen | Sleep | Pause | Clock
 Procedure = Generator[Request, Any, T]
 Condition = Callable[[float], bool]  # given the time
 
 
-class ControlBase:
+@dataclass(frozen=True)
+class Watch:
+    """What a wait raises on, besides its timeout, and how it looks.
+
+    ``script``, ``robot``: a problem of the control script, of the robot (``during``: the
+    command it interrupts); ``poll_first``: take the robot messages before each look at the
+    condition (they decide it).
+    """
+
+    script: bool = True
+    robot: bool = True
+    during: str | None = None
+    poll_first: bool = False
+
+
+WATCH_ALL = Watch()
+
+
+@dataclass(eq=False, repr=False)
+class ControlOptions:
+    """The arguments of a control client that it keeps as given (its public attributes)."""
+
+    host: str
+    timeout: float
+    rtde_port: int
+    primary_port: int
+    dashboard_port: int | None
+    upload: bool
+
+
+class ControlBase(ControlOptions):
     """The constructor, settings and procedures of both control clients.
 
     ``registers``: ``"upper"`` (24-47, the default) or ``"lower"`` (0-23). ``upload``: send the
@@ -135,12 +155,9 @@ class ControlBase:
         upload: bool = True,
         stop_script_on_close: bool = True,
     ) -> None:
-        self.host = host
-        self.timeout = timeout
-        self.rtde_port = rtde_port
-        self.primary_port = primary_port
-        self.dashboard_port = dashboard_port
-        self.upload = upload
+        ControlOptions.__init__(
+            self, host, timeout, rtde_port, primary_port, dashboard_port, upload
+        )
         settings = ControlSettings.checked(
             registers, stream_timeout, idle_timeout, watchdog_decel, stop_script_on_close
         )
@@ -177,16 +194,15 @@ class ControlBase:
         error = self._core.robot_error(None)
         if error is not None:
             raise error
-        yield StartReader()
         if self.upload:
             yield from self._uploading()
         else:
-            yield ListenMessages()
+            yield Listen()
             yield from self._waiting(
                 lambda _: self._core.alive(),
                 self.timeout,
                 "the running control script",
-                check_script=False,
+                Watch(script=False),
             )
             self._core.adopt_script()
 
@@ -216,7 +232,7 @@ class ControlBase:
 
     def _uploading(self) -> Procedure[None]:
         """Send the control script and wait until it runs (a running one is replaced)."""
-        yield ListenMessages()
+        yield Listen()
         core = self._core
         core.script_started()
         before = core.alive_before_upload()
@@ -226,8 +242,7 @@ class ControlBase:
             lambda _: core.script_running(before),
             self.timeout,
             "the control script to start",
-            check_script=False,
-            poll_first=True,
+            Watch(script=False, poll_first=True),
         )
         core.adopt_script()
 
@@ -255,8 +270,7 @@ class ControlBase:
             lambda _: self._core.robot_error(None) is None,
             max(0.1, deadline - (yield Clock())),
             "the robot to be ready to move",
-            check_script=False,
-            check_robot=False,
+            Watch(script=False, robot=False),
         )
         yield from self._uploading()
 
@@ -307,7 +321,7 @@ class ControlBase:
             robot = core.robot_error(during)
             if robot is not None:
                 return robot
-            yield PollMessages(force=True)
+            yield Refresh(packages=False, force=True)
             current = core.script_error()
         return current
 
@@ -319,7 +333,7 @@ class ControlBase:
             lambda _: self._core.acknowledged(spec, seq),
             self.timeout,
             f"the control script to acknowledge {spec.name}",
-            during=during,
+            Watch(during=during),
         )
         return seq, self._core.accepted(spec, seq)
 
@@ -336,34 +350,27 @@ class ControlBase:
             return False
 
         limit = float("inf") if timeout is None else timeout
-        yield from self._waiting(finished, limit, spec.name, during=spec.name)
+        yield from self._waiting(finished, limit, spec.name, Watch(during=spec.name))
         core.check_motion_end(spec, seq)
 
     def _waiting(
-        self,
-        condition: Condition,
-        timeout: float,
-        what: str,
-        *,
-        check_script: bool = True,
-        check_robot: bool = True,
-        during: str | None = None,
-        poll_first: bool = False,
+        self, condition: Condition, timeout: float, what: str, watch: Watch = WATCH_ALL
     ) -> Procedure[None]:
         """Take packages until ``condition(now)``; raise on a problem or after ``timeout``."""
         core = self._core
         deadline = (yield Clock()) + timeout
+        during = watch.during
         while True:
-            if poll_first:
-                yield PollMessages(force=True)
+            if watch.poll_first:
+                yield Refresh(packages=False, force=True)
             if condition((yield Clock())):
                 return
-            if check_robot:
+            if watch.robot:
                 error = core.robot_error(during)
                 if error is not None:
                     raise error
-            if check_script:
-                yield PollMessages()
+            if watch.script:
+                yield Refresh(packages=False)
                 yield from self._raising_explained(core.script_error(), during)
             remaining = deadline - (yield Clock())
             if remaining <= 0:
