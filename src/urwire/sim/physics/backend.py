@@ -14,7 +14,7 @@ import math
 import operator
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import numpy as np
 
@@ -28,6 +28,7 @@ from urwire.sim.physics.scenes import SceneBuilder
 from urwire.sim.physics.world import PhysicsWorld
 
 Floats = Sequence[float] | np.ndarray[Any, np.dtype[np.float64]]
+_T = TypeVar("_T")
 
 if TYPE_CHECKING:
     from urwire.sim.robot import SimulatedRobot
@@ -231,35 +232,33 @@ class PhysicsBackend:
 
     # -- readings --------------------------------------------------------------------------
 
-    def _step_readings(self) -> dict[str, Any]:
-        """This control step's readings so far, shared by every client that asks."""
+    def _reading(self, name: str, measure: Callable[[], _T]) -> _T:
+        """This control step's reading ``name``, measured once and shared by every client."""
         step = self.robot.step_count
         if step != self._readings_step:
             self._readings_step = step
             self._readings = {}
-        return self._readings
+        value: _T | None = self._readings.get(name)
+        if value is None:
+            value = self._readings[name] = measure()
+        return value
 
     def joint_torques(self) -> tuple[float, ...]:
         if not self.robot.powered():
             return ZERO6
-        readings = self._step_readings()
-        torques = readings.get("torques")
-        if torques is None:
-            torques = readings["torques"] = tuple(self.world.torques.tolist())
-        return torques
+        return self._reading("torques", lambda: tuple(self.world.torques.tolist()))
 
     def joint_currents(self) -> tuple[float, ...]:
         if not self.robot.powered():
             return ZERO6
-        readings = self._step_readings()
-        currents = readings.get("currents")
-        if currents is None:
-            t = self.joint_torques()
-            k = TORQUE_CONSTANTS
-            currents = readings["currents"] = (
-                t[0] / k[0], t[1] / k[1], t[2] / k[2], t[3] / k[3], t[4] / k[4], t[5] / k[5]
-            )  # fmt: skip
-        return currents
+        return self._reading("currents", self._currents_of_torques)
+
+    def _currents_of_torques(self) -> tuple[float, ...]:
+        t = self.joint_torques()
+        k = TORQUE_CONSTANTS
+        return (
+            t[0] / k[0], t[1] / k[1], t[2] / k[2], t[3] / k[3], t[4] / k[4], t[5] / k[5]
+        )  # fmt: skip
 
     def _site_is_tcp(self) -> bool:
         """Whether the model's TCP site is the configured TCP (a script may have set another
@@ -272,23 +271,16 @@ class PhysicsBackend:
         return self._tcp_is_site and r.arm is self._built_arm and not r.arm.calibrated
 
     def tcp_pose(self) -> tuple[float, ...]:
-        readings = self._step_readings()
-        pose = readings.get("pose")
-        if pose is None:
-            if self._site_is_tcp():
-                pose = self.world.tcp_pose()
-            else:
-                r = self.robot
-                pose = kinematics.forward_kinematics(r.arm, self.world.q, r.tcp_offset)
-            readings["pose"] = pose
-        return pose
+        return self._reading("pose", self._measure_tcp_pose)
+
+    def _measure_tcp_pose(self) -> tuple[float, ...]:
+        if self._site_is_tcp():
+            return self.world.tcp_pose()
+        r = self.robot
+        return kinematics.forward_kinematics(r.arm, self.world.q, r.tcp_offset)
 
     def tcp_speed(self) -> tuple[float, ...]:
-        readings = self._step_readings()
-        speed = readings.get("speed")
-        if speed is None:
-            speed = readings["speed"] = self.world.tcp_speed()
-        return speed
+        return self._reading("speed", self.world.tcp_speed)
 
     def tcp_force(self) -> tuple[float, ...]:
         raw = self.world.tool_wrench.tolist()
@@ -316,8 +308,4 @@ class PhysicsBackend:
         )
 
     def world_momentum(self) -> float:
-        readings = self._step_readings()
-        momentum = readings.get("momentum")
-        if momentum is None:
-            momentum = readings["momentum"] = self.world.momentum()
-        return momentum
+        return self._reading("momentum", self.world.momentum)

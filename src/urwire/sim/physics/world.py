@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, Final
 
 import mujoco
 import numpy as np
@@ -89,8 +89,8 @@ class PhysicsWorld:
         self._jacobian_fresh = False
         # Views into MuJoCo's state (each attribute access of MjData makes a new array).
         d = self.data
-        self._qpos: Vector = d.qpos[self._qadr]
-        self._qvel: Vector = d.qvel[self._dadr]
+        self.q: Final[Vector] = d.qpos[self._qadr]  # joint positions, live as the world steps
+        self.qd: Final[Vector] = d.qvel[self._dadr]  # joint speeds, likewise
         self._bias, self._applied = d.qfrc_bias[self._dadr], d.qfrc_applied
         self._site_xpos, self._site_xmat = d.site_xpos[self._tcp_site], d.site_xmat[self._tcp_site]
         self._linvel = d.subtree_linvel[self._base_body]
@@ -122,19 +122,11 @@ class PhysicsWorld:
         self._jacobian_fresh = False
         self._synced = True
 
-    @property
-    def q(self) -> Vector:
-        return self._qpos
-
-    @property
-    def qd(self) -> Vector:
-        return self._qvel
-
     def joint_positions(self) -> tuple[float, ...]:
-        return tuple(self._qpos.tolist())
+        return tuple(self.q.tolist())
 
     def joint_speeds(self) -> tuple[float, ...]:
-        return tuple(self._qvel.tolist())
+        return tuple(self.qd.tolist())
 
     def jacobian(self) -> Vector:
         """The TCP's geometric Jacobian (rows vx vy vz wx wy wz, base frame) at the arm's state."""
@@ -157,7 +149,7 @@ class PhysicsWorld:
 
     def tcp_speed(self) -> tuple[float, ...]:
         """The TCP's twist (base frame: linear, then angular) at the arm's state."""
-        return tuple(np.dot(self.jacobian(), self._qvel).tolist())
+        return tuple(np.dot(self.jacobian(), self.qd).tolist())
 
     def tcp_position(self) -> Vector:
         self.sync()
@@ -190,7 +182,7 @@ class PhysicsWorld:
         push = None if external is None or not any(external) else np.asarray(external, float)
         self._jacobian_fresh = False
         self._synced = False
-        qpos, qvel, bias, applied = self._qpos, self._qvel, self._bias, self._applied
+        qpos, qvel, bias, applied = self.q, self.qd, self._bias, self._applied
         tau, error, rate_error = self._tau, self._error, self._rate_error
         dofs = self._dadr
         step1, step2 = mujoco.mj_step1, mujoco.mj_step2
