@@ -15,35 +15,39 @@ import socket
 import threading
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 logger = logging.getLogger("urwire.sim")
 
-DEFAULT_MAX_BACKLOG = 1 << 20  # bytes queued for a client before it counts as not reading
-DEFAULT_STALL_TIMEOUT = 1.0  # seconds a client may leave data unread before it is dropped
-# On the virtual clock one advance() may produce seconds of packages at once, and wall-clock
-# seconds say nothing about whether a client reads: only a much larger backlog drops it.
-VIRTUAL_MAX_BACKLOG = 64 << 20
 SETTLE_ROUNDS = 10  # selector rounds settle() waits at most while clients keep sending
 SEND_BUFFER = 256 * 1024  # a bounded kernel buffer, so a client that stops reading shows soon
+
+
+@dataclass(frozen=True)
+class DropLimits:
+    """When a client counts as not reading and is dropped: too much queued, or for too long."""
+
+    max_backlog: int  # bytes queued for the client
+    stall_timeout: float  # seconds the client may leave queued data unread
+
+
+WALL_CLOCK_LIMITS = DropLimits(max_backlog=1 << 20, stall_timeout=1.0)
+# On the virtual clock one advance() may produce seconds of packages at once, and wall-clock
+# seconds say nothing about whether a client reads: only a much larger backlog drops it.
+VIRTUAL_CLOCK_LIMITS = DropLimits(max_backlog=64 << 20, stall_timeout=math.inf)
 
 
 class Connection:
     """One accepted client socket with a non-blocking, buffered, thread-safe writer."""
 
     def __init__(
-        self,
-        sock: socket.socket,
-        peer: Any,
-        max_backlog: int = DEFAULT_MAX_BACKLOG,
-        stall_timeout: float = DEFAULT_STALL_TIMEOUT,
-        owner: object = None,
+        self, sock: socket.socket, peer: Any, limits: DropLimits, owner: object = None
     ) -> None:
         self.sock = sock
         self.peer = peer
         self.owner = owner
-        self.max_backlog = max_backlog
-        self.stall_timeout = stall_timeout
+        self.limits = limits
         self._backlog_since: float | None = None
         self.lock = threading.Lock()
         self.closed = False
@@ -116,7 +120,8 @@ class Connection:
         if self._backlog_since is None:
             self._backlog_since = now
         stalled = now - self._backlog_since
-        if len(self._out) > self.max_backlog or stalled > self.stall_timeout:
+        limits = self.limits
+        if len(self._out) > limits.max_backlog or stalled > limits.stall_timeout:
             logger.warning(
                 "dropping %s: it stopped reading (%d bytes queued for %.1f s)",
                 self.peer,
@@ -216,9 +221,8 @@ class IOLoop:
         with self._lock:
             self._listeners.append(sock)
             self._owners[sock] = owner
-        self._selector.register(
-            sock, selectors.EVENT_READ, ("listen", make_handler, owner, virtual_time)
-        )
+        limits = VIRTUAL_CLOCK_LIMITS if virtual_time else WALL_CLOCK_LIMITS
+        self._selector.register(sock, selectors.EVENT_READ, ("listen", make_handler, owner, limits))
         self._wake()
         return int(sock.getsockname()[1])
 
@@ -307,8 +311,8 @@ class IOLoop:
                     with contextlib.suppress(OSError):
                         self._wake_r.recv(4096)
                 elif key.data[0] == "listen":
-                    _, make_handler, owner, virtual_time = key.data
-                    self._accept(key.fileobj, make_handler, owner, virtual_time)  # type: ignore[arg-type]
+                    _, make_handler, owner, limits = key.data
+                    self._accept(key.fileobj, make_handler, owner, limits)  # type: ignore[arg-type]
                     busy = True
                 else:
                     busy = True
@@ -357,7 +361,7 @@ class IOLoop:
         listener: socket.socket,
         make_handler: Callable[[Connection], Handler],
         owner: object,
-        virtual_time: bool,
+        limits: DropLimits,
     ) -> None:
         try:
             sock, peer = listener.accept()
@@ -367,12 +371,7 @@ class IOLoop:
         with contextlib.suppress(OSError):
             sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
             sock.setsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF, SEND_BUFFER)
-        if virtual_time:
-            conn = Connection(
-                sock, peer, max_backlog=VIRTUAL_MAX_BACKLOG, stall_timeout=math.inf, owner=owner
-            )
-        else:
-            conn = Connection(sock, peer, owner=owner)
+        conn = Connection(sock, peer, limits, owner)
         conn.on_close.append(self._forget)
         conn.on_backlog = self._note_backlog
         with self._lock:
