@@ -22,7 +22,9 @@ from urwire.sim.motion import (
     Motion,
     MotionController,
     MotionState,
+    PathLimits,
     Profile,
+    Target,
     ToolSpeed,
     ToolStop,
 )
@@ -33,6 +35,16 @@ DT = 0.002
 Q0 = (0.1, -1.2, 1.5, -1.8, -1.57, 0.3)
 QA = (0.6, -1.0, 1.2, -1.7, -1.4, 0.9)
 QB = (0.9, -1.3, 1.4, -1.6, -1.5, 0.5)
+MOVEJ = PathLimits(a=1.4, v=1.05)  # URScript's defaults of movej
+MOVEL = PathLimits(a=1.2, v=0.25)  # ... and of movel, movep and movec
+
+
+def at_joints(q: tuple[float, ...]) -> Target:
+    return Target(q, joints=True)
+
+
+def at_pose(p: tuple[float, ...]) -> Target:
+    return Target(p, joints=False)
 
 
 Sample = tuple[tuple[float, ...], tuple[float, ...]]
@@ -112,7 +124,7 @@ def test_profiles_stay_within_speed_and_acceleration(
 
 def test_movej_reaches_the_target_in_the_trapezoid_time_with_all_joints_together() -> None:
     controller = MotionController(MODEL, DT, Q0)
-    move = JointMove(MODEL, QA, a=1.4, v=1.05)
+    move = JointMove(MODEL, at_joints(QA), MOVEJ)
     controller.submit(move)
     trace = run(controller, move)
     assert move.state is MotionState.DONE
@@ -131,7 +143,7 @@ def test_movej_reaches_the_target_in_the_trapezoid_time_with_all_joints_together
 
 def test_movej_time_overrides_speed_and_acceleration() -> None:
     controller = MotionController(MODEL, DT, Q0)
-    move = JointMove(MODEL, QA, a=1.4, v=1.05, t=3.0)
+    move = JointMove(MODEL, at_joints(QA), PathLimits(a=1.4, v=1.05, t=3.0))
     controller.submit(move)
     trace = run(controller, move)
     assert abs(len(trace) * DT - 3.0) <= 2 * DT
@@ -140,7 +152,7 @@ def test_movej_time_overrides_speed_and_acceleration() -> None:
 
 def test_movej_honours_the_joint_limits_of_the_model() -> None:
     controller = MotionController(MODEL, DT, Q0)
-    move = JointMove(MODEL, QA, a=1000.0, v=1000.0)
+    move = JointMove(MODEL, at_joints(QA), PathLimits(a=1000.0, v=1000.0))
     controller.submit(move)
     trace = run(controller, move)
     top = max(abs(v) for _, qd in trace for v in qd)
@@ -155,7 +167,7 @@ def test_movej_honours_the_joint_limits_of_the_model() -> None:
 def test_movej_to_a_pose_uses_inverse_kinematics_near_the_start() -> None:
     target = kinematics.forward_kinematics(MODEL, QA)
     controller = MotionController(MODEL, DT, Q0)
-    move = JointMove(MODEL, target, pose=True)
+    move = JointMove(MODEL, at_pose(target), MOVEJ)
     controller.submit(move)
     run(controller, move)
     assert np.allclose(tcp(controller.q), target, atol=1e-9)
@@ -163,7 +175,7 @@ def test_movej_to_a_pose_uses_inverse_kinematics_near_the_start() -> None:
 
 def test_movej_outside_the_joint_limits_fails() -> None:
     controller = MotionController(MODEL, DT, Q0)
-    move = JointMove(MODEL, (7.0, 0, 0, 0, 0, 0))
+    move = JointMove(MODEL, at_joints((7.0, 0, 0, 0, 0, 0)), MOVEJ)
     controller.submit(move)
     run(controller, move)
     assert move.state is MotionState.FAILED
@@ -181,7 +193,7 @@ def test_movel_keeps_the_tcp_on_the_line_and_reaches_the_pose() -> None:
     controller = MotionController(MODEL, DT, Q0)
     start = tcp(Q0)
     target = (start[0] + 0.2, start[1] - 0.1, start[2] + 0.05, *start[3:])
-    move = LinearMove(MODEL, target, a=1.2, v=0.25)
+    move = LinearMove(MODEL, at_pose(target), MOVEL)
     controller.submit(move)
     trace = run(controller, move)
     assert move.state is MotionState.DONE
@@ -196,7 +208,7 @@ def test_movel_interpolates_the_orientation() -> None:
     controller = MotionController(MODEL, DT, Q0)
     start = tuple(tcp(Q0))
     target = kinematics.pose_trans(start, (0.05, 0.0, 0.0, 0.0, 0.0, 0.4))
-    move = LinearMove(MODEL, target)
+    move = LinearMove(MODEL, at_pose(target), MOVEL)
     controller.submit(move)
     trace = run(controller, move)
     q_mid = trace[len(trace) // 2][0]
@@ -209,7 +221,7 @@ def test_movel_interpolates_the_orientation() -> None:
 
 def test_movel_to_an_unreachable_pose_fails() -> None:
     controller = MotionController(MODEL, DT, Q0)
-    move = LinearMove(MODEL, (3.0, 0.0, 0.5, 0.0, 3.14, 0.0))
+    move = LinearMove(MODEL, at_pose((3.0, 0.0, 0.5, 0.0, 3.14, 0.0)), MOVEL)
     controller.submit(move)
     run(controller, move)
     assert move.state is MotionState.FAILED
@@ -219,7 +231,7 @@ def test_movel_to_an_unreachable_pose_fails() -> None:
 
 def test_movel_with_joint_positions_goes_to_their_pose() -> None:
     controller = MotionController(MODEL, DT, Q0)
-    move = LinearMove(MODEL, QA, joints=True)
+    move = LinearMove(MODEL, at_joints(QA), MOVEL)
     controller.submit(move)
     run(controller, move)
     assert kinematics.pose_dist(tcp(controller.q), tcp(QA)) < 1e-6
@@ -230,7 +242,7 @@ def test_movec_follows_the_arc_through_the_via_point() -> None:
     start = tcp(Q0)
     via = (start[0] + 0.05, start[1] + 0.05, start[2], 0.0, 0.0, 0.0)
     target = (start[0] + 0.1, start[1], start[2], *start[3:])
-    move = CircularMove(MODEL, via, target)
+    move = CircularMove(MODEL, at_pose(via), at_pose(target), MOVEL)
     controller.submit(move)
     trace = run(controller, move)
     assert move.state is MotionState.DONE
@@ -246,7 +258,7 @@ def test_movec_fixed_mode_turns_the_tool_with_the_arc() -> None:
     start = tuple(tcp(Q0))
     via = (start[0] + 0.05, start[1] + 0.05, start[2], 0.0, 0.0, 0.0)
     target = (start[0] + 0.1, start[1], start[2], 0.0, 0.0, 0.0)
-    move = CircularMove(MODEL, via, target, mode=1)
+    move = CircularMove(MODEL, at_pose(via), at_pose(target), MOVEL, mode=1)
     controller.submit(move)
     run(controller, move)
     end = kinematics.forward_kinematics(MODEL, controller.q)
@@ -257,7 +269,9 @@ def test_movec_fixed_mode_turns_the_tool_with_the_arc() -> None:
 def test_movec_on_a_line_fails() -> None:
     controller = MotionController(MODEL, DT, Q0)
     start = tcp(Q0)
-    move = CircularMove(MODEL, (start[0] + 0.05, *start[1:]), (start[0] + 0.1, *start[1:]))
+    move = CircularMove(
+        MODEL, at_pose((start[0] + 0.05, *start[1:])), at_pose((start[0] + 0.1, *start[1:])), MOVEL
+    )
     controller.submit(move)
     run(controller, move)
     assert move.state is MotionState.FAILED
@@ -268,8 +282,8 @@ def test_movec_on_a_line_fails() -> None:
 
 def test_blend_keeps_moving_with_continuous_velocity_and_ends_at_the_last_target() -> None:
     controller = MotionController(MODEL, DT, Q0)
-    first = JointMove(MODEL, QA, r=0.05)
-    second = JointMove(MODEL, QB)
+    first = JointMove(MODEL, at_joints(QA), PathLimits(a=1.4, v=1.05, r=0.05))
+    second = JointMove(MODEL, at_joints(QB), MOVEJ)
     controller.submit(first)
     controller.submit(second)
     trace = run(controller, second)
@@ -291,8 +305,8 @@ def test_tool_moves_blend_too() -> None:
     start = tcp(Q0)
     corner = (start[0] + 0.1, *start[1:])
     end = (start[0] + 0.1, start[1] + 0.1, *start[2:])
-    first = LinearMove(MODEL, corner, r=0.02)
-    second = LinearMove(MODEL, end)
+    first = LinearMove(MODEL, at_pose(corner), PathLimits(a=1.2, v=0.25, r=0.02))
+    second = LinearMove(MODEL, at_pose(end), MOVEL)
     controller.submit(first)
     controller.submit(second)
     trace = run(controller, second)
@@ -310,7 +324,7 @@ def test_a_move_started_while_moving_superimposes_the_stop() -> None:
     controller.submit(speed)
     for _ in range(300):
         controller.step(DT)
-    move = JointMove(MODEL, QB)
+    move = JointMove(MODEL, at_joints(QB), MOVEJ)
     controller.submit(move)
     assert speed.state is MotionState.SUPERSEDED
     previous = controller.qd
@@ -438,7 +452,7 @@ def test_servoj_respects_the_joint_limits_on_a_jump() -> None:
 
 def test_history_and_steadiness() -> None:
     controller = MotionController(MODEL, DT, Q0)
-    move = JointMove(MODEL, QA)
+    move = JointMove(MODEL, at_joints(QA), MOVEJ)
     controller.submit(move)
     trace = run(controller, move)
     assert controller.past_q(0) == controller.q
@@ -453,7 +467,7 @@ def test_history_and_steadiness() -> None:
 
 def test_waypoint_is_the_target_pose_of_the_executing_move() -> None:
     controller = MotionController(MODEL, DT, Q0)
-    move = JointMove(MODEL, QA)
+    move = JointMove(MODEL, at_joints(QA), MOVEJ)
     controller.submit(move)
     controller.step(DT)
     assert controller.waypoint == pytest.approx(kinematics.forward_kinematics(MODEL, QA))

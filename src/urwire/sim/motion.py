@@ -10,7 +10,8 @@ Two families of motions:
 
 * Path motions (:class:`JointMove` for ``movej``, :class:`LinearMove` for ``movel``/``movep``,
   :class:`CircularMove` for ``movec``) run a rest-to-rest, time-optimal trapezoidal profile
-  on a path planned from the end of the previous move. They queue behind each other.
+  on a path planned from the end of the previous move, to a :class:`Target` within
+  :class:`PathLimits`. They queue behind each other.
 * State motions (:class:`JointSpeed`, :class:`ToolSpeed`, :class:`JointServo`,
   :class:`ToolServo`, :class:`JointStop`, :class:`ToolStop`) start from the arm's current
   positions and velocities and replace whatever is executing.
@@ -35,9 +36,9 @@ from collections.abc import Sequence
 from urwire.errors import InvalidValueError
 from urwire.kinematics import RobotModel
 from urwire.sim.moves.base import ZERO6, Motion, MotionError, MotionState, Vec
-from urwire.sim.moves.blend import PathRemainder, Remainder, StopRemainder, start_acceleration
+from urwire.sim.moves.blend import PathRemainder, Remainder, StopRemainder
 from urwire.sim.moves.joint_move import JointMove
-from urwire.sim.moves.path import PathMotion
+from urwire.sim.moves.path import PathLimits, PathMotion, Target
 from urwire.sim.moves.profile import Profile
 from urwire.sim.moves.servo import JointServo, ToolServo
 from urwire.sim.moves.speed import JointSpeed, ToolSpeed
@@ -57,9 +58,11 @@ __all__ = [
     "MotionController",
     "MotionError",
     "MotionState",
+    "PathLimits",
     "PathMotion",
     "Profile",
     "StateMotion",
+    "Target",
     "ToolServo",
     "ToolSpeed",
     "ToolStop",
@@ -181,7 +184,7 @@ class MotionController:
             stop: StopRemainder | None = None
             if not self._remainders and any(self.qd):
                 # Still moving, and not from a blend: the stop of that motion is superimposed.
-                stop, shift = StopRemainder.of(self.model, self.qd, start_acceleration(motion))
+                stop, shift = StopRemainder.of(self.model, self.qd, motion.limits.a)
                 start = add(self.q, shift)
             try:
                 motion.begin(start)

@@ -22,7 +22,15 @@ from urwire.rtde.types import default_value, rtde_type
 from urwire.sim import dynamics, step_values
 from urwire.sim.events import EventLog
 from urwire.sim.interpreter_mode import InterpreterMode
-from urwire.sim.motion import JointMove, JointSpeed, JointStop, Motion, MotionController
+from urwire.sim.motion import (
+    JointMove,
+    JointSpeed,
+    JointStop,
+    Motion,
+    MotionController,
+    PathLimits,
+    Target,
+)
 from urwire.sim.timing import Timing, resolve_timing
 from urwire.version import ControllerVersion
 
@@ -239,7 +247,8 @@ class SimulatedRobot:
     def move_joints(self, target: Sequence[float], speed: float, acceleration: float) -> None:
         """Start a synchronised trapezoidal joint move now (all joints arrive together)."""
         self.motion.sync(self.q)
-        self.motion.replace(JointMove(self.arm, target, a=acceleration, v=speed))
+        goal = Target(tuple(target), joints=True)
+        self.motion.replace(JointMove(self.arm, goal, PathLimits(a=acceleration, v=speed)))
 
     def speed_joints(self, qd: Sequence[float], acceleration: float) -> None:
         """Accelerate the joints towards a velocity and hold it."""

@@ -4,10 +4,8 @@ from __future__ import annotations
 
 from urwire.kinematics import RobotModel
 from urwire.sim.moves.base import ZERO6, Vec
-from urwire.sim.moves.joint_move import JointMove
 from urwire.sim.moves.path import PathMotion
 from urwire.sim.moves.stop import stop_time
-from urwire.sim.moves.tool_path import ToolPath
 from urwire.sim.moves.vectors import scale, sub
 
 
@@ -54,10 +52,3 @@ class StopRemainder:
 
 
 Remainder = PathRemainder | StopRemainder
-
-
-def start_acceleration(motion: PathMotion) -> float:
-    if isinstance(motion, JointMove):
-        return motion.a
-    assert isinstance(motion, ToolPath)
-    return motion.a

@@ -6,9 +6,9 @@ from collections.abc import Sequence
 
 from urwire.kinematics import RobotModel
 from urwire.sim.moves.base import ZERO6, Vec
-from urwire.sim.moves.path import PathMotion
+from urwire.sim.moves.path import PathLimits, PathMotion, Target
 from urwire.sim.moves.profile import Profile
-from urwire.sim.moves.vectors import EPS, as_vec, check_limits, ik, max_abs, scale, sub
+from urwire.sim.moves.vectors import EPS, check_limits, max_abs, scale, sub
 
 
 class JointMove(PathMotion):
@@ -17,36 +17,17 @@ class JointMove(PathMotion):
     kind = "movej"
 
     def __init__(
-        self,
-        model: RobotModel,
-        target: Sequence[float],
-        a: float = 1.4,
-        v: float = 1.05,
-        t: float = 0.0,
-        r: float = 0.0,
-        *,
-        pose: bool = False,
-        tcp: Sequence[float] = ZERO6,
+        self, model: RobotModel, target: Target, limits: PathLimits, tcp: Sequence[float] = ZERO6
     ) -> None:
-        super().__init__(model, tcp, r)
-        self.target = as_vec(target, 6, "pose" if pose else "q")
-        self.is_pose = pose
-        self.a, self.v, self.t = float(a), float(v), float(t)
+        super().__init__(model, limits, tcp)
+        self.target = target
         self._delta: Vec = ZERO6
 
     def copy(self) -> JointMove:
-        return JointMove(
-            self.model, self.target, self.a, self.v, self.t, self.blend_radius,
-            pose=self.is_pose, tcp=self.tcp,
-        )  # fmt: skip
-
-    def _target_q(self, q_near: Vec) -> Vec:
-        if self.is_pose:
-            return ik(self.model, self.target, q_near, self.tcp)
-        return self.target
+        return JointMove(self.model, self.target, self.limits, self.tcp)
 
     def _plan(self, q0: Vec) -> None:
-        target = self._target_q(q0)
+        target = self.target.q(self.model, q0, self.tcp)
         check_limits(self.model, target, self.kind)
         self.end_q = target
         self._delta = sub(target, q0)
@@ -61,7 +42,7 @@ class JointMove(PathMotion):
         acc_bound = min(
             m.max_joint_acceleration[i] / abs(d) for i, d in enumerate(self._delta) if abs(d) > EPS
         )
-        self._profile(speed_bound, acc_bound, self.v / lead, self.a / lead, self.t)
+        self._profile(speed_bound, acc_bound, lead)
 
     def sample(self, t: float) -> tuple[Vec, Vec]:
         if t >= self.profile.duration:

@@ -10,11 +10,10 @@ import numpy as np
 from urwire import kinematics
 from urwire.kinematics import RobotModel
 from urwire.sim.moves.base import ZERO6, MotionError, Vec
-from urwire.sim.moves.path import PathMotion
+from urwire.sim.moves.path import PathLimits, PathMotion, Target
 from urwire.sim.moves.profile import Profile
 from urwire.sim.moves.vectors import (
     EPS,
-    as_vec,
     check_jump,
     check_limits,
     ik,
@@ -30,17 +29,8 @@ from urwire.sim.moves.vectors import (
 class ToolPath(PathMotion):
     """A move whose TCP follows a path in tool space; inverse kinematics every step."""
 
-    def __init__(
-        self,
-        model: RobotModel,
-        a: float,
-        v: float,
-        t: float,
-        r: float,
-        tcp: Sequence[float],
-    ) -> None:
-        super().__init__(model, tcp, r)
-        self.a, self.v, self.t = float(a), float(v), float(t)
+    def __init__(self, model: RobotModel, limits: PathLimits, tcp: Sequence[float]) -> None:
+        super().__init__(model, limits, tcp)
         self.p0: Vec = ZERO6
 
     def _geometry(self, p0: Vec, q0: Vec) -> tuple[float, float]:
@@ -82,7 +72,7 @@ class ToolPath(PathMotion):
             (m.max_joint_acceleration[i] / w for i, w in enumerate(worst) if w > EPS),
             default=math.inf,
         )
-        self._profile(speed_bound, acc_bound, self.v / extent, self.a / extent, self.t)
+        self._profile(speed_bound, acc_bound, extent)
 
     def sample(self, t: float) -> tuple[Vec, Vec]:
         if t >= self.profile.duration:
@@ -103,37 +93,23 @@ class LinearMove(ToolPath):
     def __init__(
         self,
         model: RobotModel,
-        target: Sequence[float],
-        a: float = 1.2,
-        v: float = 0.25,
-        t: float = 0.0,
-        r: float = 0.0,
-        *,
-        joints: bool = False,
+        target: Target,
+        limits: PathLimits,
         tcp: Sequence[float] = ZERO6,
         process: bool = False,
     ) -> None:
-        super().__init__(model, a, v, t, r, tcp)
-        self.target = as_vec(target, 6, "q" if joints else "pose")
-        self.joints = joints
+        super().__init__(model, limits, tcp)
+        self.target = target
         self.process = process
         self.kind = "movep" if process else "movel"
         self.p1: Vec = ZERO6
         self._w_base: Vec = (0.0, 0.0, 0.0)
 
     def copy(self) -> LinearMove:
-        return LinearMove(
-            self.model, self.target, self.a, self.v, self.t, self.blend_radius,
-            joints=self.joints, tcp=self.tcp, process=self.process,
-        )  # fmt: skip
-
-    def _target_pose(self) -> Vec:
-        if self.joints:
-            return kinematics.forward_kinematics(self.model, self.target, self.tcp)
-        return self.target
+        return LinearMove(self.model, self.target, self.limits, self.tcp, self.process)
 
     def _geometry(self, p0: Vec, q0: Vec) -> tuple[float, float]:
-        self.p1 = self._target_pose()
+        self.p1 = self.target.pose(self.model, self.tcp)
         w = relative_rotvec(p0, self.p1)
         self._w_base = rotate(p0, w)
         return math.dist(p0[:3], self.p1[:3]), norm3(w)
@@ -157,24 +133,20 @@ class CircularMove(ToolPath):
     def __init__(
         self,
         model: RobotModel,
-        via: Sequence[float],
-        target: Sequence[float],
-        a: float = 1.2,
-        v: float = 0.25,
-        r: float = 0.0,
+        via: Target,
+        target: Target,
+        limits: PathLimits,
         mode: int = 0,
-        *,
-        via_joints: bool = False,
-        target_joints: bool = False,
         tcp: Sequence[float] = ZERO6,
     ) -> None:
-        super().__init__(model, a, v, 0.0, r, tcp)
+        super().__init__(model, limits, tcp)
         if mode not in (0, 1):
             raise MotionError(f"movec: mode must be 0 or 1, got {mode!r}")
-        self.via = as_vec(via, 6, "pose_via")
-        self.target = as_vec(target, 6, "pose_to")
+        if limits.t:
+            raise MotionError(f"movec takes no time t, got {limits.t!r}")
+        self.via = via
+        self.target = target
         self.mode = mode
-        self.via_joints, self.target_joints = via_joints, target_joints
         self._center: Vec = (0.0, 0.0, 0.0)
         self._radius = 0.0
         self._u: Vec = (0.0, 0.0, 0.0)
@@ -185,18 +157,12 @@ class CircularMove(ToolPath):
         self._w_base: Vec = (0.0, 0.0, 0.0)
 
     def copy(self) -> CircularMove:
-        return CircularMove(
-            self.model, self.via, self.target, self.a, self.v, self.blend_radius, self.mode,
-            via_joints=self.via_joints, target_joints=self.target_joints, tcp=self.tcp,
-        )  # fmt: skip
-
-    def _pose(self, value: Vec, joints: bool) -> Vec:
-        return kinematics.forward_kinematics(self.model, value, self.tcp) if joints else value
+        return CircularMove(self.model, self.via, self.target, self.limits, self.mode, self.tcp)
 
     def _geometry(self, p0: Vec, q0: Vec) -> tuple[float, float]:
         a = np.asarray(p0[:3])
-        b = np.asarray(self._pose(self.via, self.via_joints)[:3])
-        target = self._pose(self.target, self.target_joints)
+        b = np.asarray(self.via.pose(self.model, self.tcp)[:3])
+        target = self.target.pose(self.model, self.tcp)
         c = np.asarray(target[:3])
         normal = np.cross(b - a, c - b)
         size = float(np.linalg.norm(normal))

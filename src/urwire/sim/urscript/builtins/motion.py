@@ -21,8 +21,10 @@ from urwire.sim.motion import (
     LinearMove,
     Motion,
     MotionState,
+    PathLimits,
     PathMotion,
     StateMotion,
+    Target,
     ToolServo,
     ToolSpeed,
     ToolStop,
@@ -164,36 +166,37 @@ def _move_args(a: Any, v: Any, t: Any, r: Any) -> tuple[float, float, float, flo
     )
 
 
+def _goal(value: Any, arg: str) -> Target:
+    """A move's target from its URScript argument: a pose, or joint positions."""
+    values, is_a_pose = _target(value, arg)
+    return Target(values, joints=not is_a_pose)
+
+
+def _move(
+    ctx: ScriptContext, move: type[JointMove | LinearMove], target: Target, limits: PathLimits
+) -> Steps:
+    """Submit a ``movej`` or ``movel`` and wait for it (see :func:`_wait_path`)."""
+    yield from _wait_path(ctx, move(ctx.model, target, limits, ctx.tcp))
+
+
 @_builtin("movej", "q", ("a", 1.4), ("v", 1.05), ("t", 0.0), ("r", 0.0), blocking=True)
 def movej(ctx: ScriptContext, q: Any, a: Any, v: Any, t: Any, r: Any) -> Steps:
     """Move linearly in joint space; a pose target is reached through inverse kinematics."""
-    values, pose = _target(q, "q")
-    acc, speed, time, radius = _move_args(a, v, t, r)
-    motion = JointMove(ctx.model, values, acc, speed, time, radius, pose=pose, tcp=ctx.tcp)
-    yield from _wait_path(ctx, motion)
+    yield from _move(ctx, JointMove, _goal(q, "q"), PathLimits(*_move_args(a, v, t, r)))
 
 
 @_builtin("movel", "pose", ("a", 1.2), ("v", 0.25), ("t", 0.0), ("r", 0.0), blocking=True)
 def movel(ctx: ScriptContext, pose: Any, a: Any, v: Any, t: Any, r: Any) -> Steps:
     """Move linearly in tool space; joint positions are turned into a pose by forward kinematics."""
-    values, is_a_pose = _target(pose, "pose")
-    acc, speed, time, radius = _move_args(a, v, t, r)
-    motion = LinearMove(
-        ctx.model, values, acc, speed, time, radius, joints=not is_a_pose, tcp=ctx.tcp
-    )
-    yield from _wait_path(ctx, motion)
+    yield from _move(ctx, LinearMove, _goal(pose, "pose"), PathLimits(*_move_args(a, v, t, r)))
 
 
 @_builtin("movep", "pose", ("a", 1.2), ("v", 0.25), ("r", 0.0), blocking=True)
 def movep(ctx: ScriptContext, pose: Any, a: Any, v: Any, r: Any) -> Steps:
     """Process move: linear in tool space, blending into the next move."""
-    values, is_a_pose = _target(pose, "pose")
-    acc, speed, _, radius = _move_args(a, v, 0.0, r)
-    motion = LinearMove(
-        ctx.model, values, acc, speed, 0.0, radius,
-        joints=not is_a_pose, tcp=ctx.tcp, process=True,
-    )  # fmt: skip
-    yield from _wait_path(ctx, motion)
+    target = _goal(pose, "pose")
+    limits = PathLimits(*_move_args(a, v, 0.0, r))
+    yield from _wait_path(ctx, LinearMove(ctx.model, target, limits, ctx.tcp, process=True))
 
 
 @_builtin(
@@ -204,17 +207,13 @@ def movec(
     ctx: ScriptContext, pose_via: Any, pose_to: Any, a: Any, v: Any, r: Any, mode: Any
 ) -> Steps:
     """Move on the circular arc from the current pose through ``pose_via`` to ``pose_to``."""
-    via, via_pose = _target(pose_via, "pose_via")
-    to, to_pose = _target(pose_to, "pose_to")
-    acc, speed, _, radius = _move_args(a, v, 0.0, r)
+    via = _goal(pose_via, "pose_via")
+    to = _goal(pose_to, "pose_to")
+    limits = PathLimits(*_move_args(a, v, 0.0, r))
     kind = _int(mode, "mode")
     if kind not in (0, 1):
         raise BuiltinError(f"mode must be 0 (unconstrained) or 1 (fixed), not {kind}")
-    motion = CircularMove(
-        ctx.model, via, to, acc, speed, radius, kind,
-        via_joints=not via_pose, target_joints=not to_pose, tcp=ctx.tcp,
-    )  # fmt: skip
-    yield from _wait_path(ctx, motion)
+    yield from _wait_path(ctx, CircularMove(ctx.model, via, to, limits, kind, ctx.tcp))
 
 
 def _reached(motion: Motion) -> bool:
@@ -324,26 +323,20 @@ def _fraction(value: Any, arg: str) -> float:
 @_builtin("optimovej", "q", ("a", 0.3), ("v", 0.3), ("r", 0.0), blocking=True)
 def optimovej(ctx: ScriptContext, q: Any, a: Any, v: Any, r: Any) -> Steps:
     """``movej`` at fractions ``a`` and ``v`` of the joints' own acceleration and speed limits."""
-    values, pose = _target(q, "q")
+    target = _goal(q, "q")
     model = ctx.model
     speed = _fraction(v, "v") * min(model.max_joint_speed)
     acc = _fraction(a, "a") * min(model.max_joint_acceleration)
-    radius = _non_negative(r, "r")
-    motion = JointMove(model, values, acc, speed, 0.0, radius, pose=pose, tcp=ctx.tcp)
-    yield from _wait_path(ctx, motion)
+    yield from _move(ctx, JointMove, target, PathLimits(acc, speed, 0.0, _non_negative(r, "r")))
 
 
 @_builtin("optimovel", "pose", ("a", 0.3), ("v", 0.3), ("r", 0.0), blocking=True)
 def optimovel(ctx: ScriptContext, pose: Any, a: Any, v: Any, r: Any) -> Steps:
     """``movel`` at fractions ``a`` and ``v`` of the tool's acceleration and speed limits."""
-    values, is_a_pose = _target(pose, "pose")
+    target = _goal(pose, "pose")
     speed = _fraction(v, "v") * OPTIMOVE_TOOL_SPEED
     acc = _fraction(a, "a") * OPTIMOVE_TOOL_ACCELERATION
-    radius = _non_negative(r, "r")
-    motion = LinearMove(
-        ctx.model, values, acc, speed, 0.0, radius, joints=not is_a_pose, tcp=ctx.tcp
-    )
-    yield from _wait_path(ctx, motion)
+    yield from _move(ctx, LinearMove, target, PathLimits(acc, speed, 0.0, _non_negative(r, "r")))
 
 
 # -- direct torque control (5.23+) ------------------------------------------------------------
