@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 
 from urwire import kinematics
 from urwire.enums import RobotMode
+from urwire.errors import InvalidValueError
 from urwire.sim.motion import (
     CircularMove,
     JointMove,
@@ -21,6 +22,7 @@ from urwire.sim.motion import (
     LinearMove,
     Motion,
     MotionController,
+    MotionError,
     MotionState,
     PathLimits,
     Profile,
@@ -275,6 +277,33 @@ def test_movec_on_a_line_fails() -> None:
     controller.submit(move)
     run(controller, move)
     assert move.state is MotionState.FAILED
+
+
+def test_movec_takes_no_time() -> None:
+    start = tcp(Q0)
+    via, to = at_pose((start[0] + 0.05, start[1] + 0.05, *start[2:])), at_pose(start)
+    with pytest.raises(MotionError, match="movec takes no time t"):
+        CircularMove(MODEL, via, to, PathLimits(a=1.2, v=0.25, t=2.0))
+
+
+def test_a_target_is_six_finite_numbers_named_by_what_they_are() -> None:
+    with pytest.raises(InvalidValueError, match="q must be 6 finite numbers"):
+        Target((0.0,) * 5, joints=True)
+    with pytest.raises(InvalidValueError, match="pose must be 6 finite numbers"):
+        Target((0.0, 0.0, math.nan, 0.0, 0.0, 0.0), joints=False)
+    assert Target([1, 2, 3, 4, 5, 6], joints=True).values == (1.0, 2.0, 3.0, 4.0, 5.0, 6.0)  # type: ignore[arg-type]
+
+
+def test_a_copy_heads_for_the_same_target_within_the_same_limits() -> None:
+    limits = PathLimits(a=0.5, v=0.1, r=0.01)
+    move = LinearMove(
+        MODEL, at_joints(QA), limits, tcp=(0.0, 0.0, 0.1, 0.0, 0.0, 0.0), process=True
+    )
+    again = move.copy()
+    assert (again.target, again.limits, again.tcp, again.kind) == (
+        move.target, limits, move.tcp, "movep",
+    )  # fmt: skip
+    assert again.blend_radius == 0.01
 
 
 # -- blends ---------------------------------------------------------------------------------

@@ -56,7 +56,7 @@ class PathMotion(Motion):
         super().__init__(model)
         self.limits = limits
         self.tcp = as_vec(tcp, 6, "tcp")
-        self.blend_radius = max(0.0, float(limits.r))
+        self.blend_radius = max(0.0, limits.r)
         self.profile = Profile(0.0, 0.0, 0.0, 0.0, 0.0)
         self.elapsed = 0.0
         self.start_q: Vec = ZERO6
@@ -113,8 +113,8 @@ class PathMotion(Motion):
         TCP's distance or rotation): the limits per unit of the parameter are theirs over it.
         """
         limits = self.limits
-        v, a = float(limits.v) / extent, float(limits.a) / extent
+        v, a = limits.v / extent, limits.a / extent
         if limits.t > 0.0:
-            self.profile = Profile.timed(1.0, float(limits.t), a, speed_bound, acc_bound)
+            self.profile = Profile.timed(1.0, limits.t, a, speed_bound, acc_bound)
         else:
             self.profile = Profile.time_optimal(1.0, min(v, speed_bound), min(a, acc_bound))

@@ -96,6 +96,7 @@ class LinearMove(ToolPath):
         target: Target,
         limits: PathLimits,
         tcp: Sequence[float] = ZERO6,
+        *,
         process: bool = False,
     ) -> None:
         super().__init__(model, limits, tcp)
@@ -106,7 +107,7 @@ class LinearMove(ToolPath):
         self._w_base: Vec = (0.0, 0.0, 0.0)
 
     def copy(self) -> LinearMove:
-        return LinearMove(self.model, self.target, self.limits, self.tcp, self.process)
+        return LinearMove(self.model, self.target, self.limits, self.tcp, process=self.process)
 
     def _geometry(self, p0: Vec, q0: Vec) -> tuple[float, float]:
         self.p1 = self.target.pose(self.model, self.tcp)
