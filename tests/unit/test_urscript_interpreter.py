@@ -342,6 +342,16 @@ def test_blocking_call_inside_an_expression() -> None:
     assert harness.variables["y"][5] == 5.0
 
 
+def test_matrix_element_whose_operands_consume_time() -> None:
+    harness = run(
+        prog(
+            "m = [[1, 2], [3, 4]]\n"
+            "a = m[instant(1), 0]\nb = m[1, instant(1)]\nc = m[0, 1]\nd = [m, 5][instant(0), 1]"
+        )
+    )
+    assert [harness.variables[name] for name in "abcd"] == [3, 4, 2, [3, 4]]
+
+
 def test_user_function_that_waits() -> None:
     text = prog(
         """
@@ -417,6 +427,11 @@ def test_recursion_within_the_limit() -> None:
     [
         ('x = 1\ny = x + "a"', 3, 7, "cannot combine int and string"),
         ("y = undefined + 1", 2, 7, "variable 'undefined' is not initialized"),
+        ("def f():\n  return later\nend\nx = f()\nglobal later = 1", 3, 12, "'later' is not"),
+        ("m = [[1, 2]]\nx = m[0, 2]", 3, 7, "index 2 is out of range"),
+        ("m = [[1, 2]]\nx = m[instant(0), 2]", 3, 7, "index 2 is out of range"),
+        ("m = [1]\nx = m[0, 0]", 3, 7, "cannot be indexed"),
+        ('x = "a" < "b"', 2, 7, "cannot compare"),
         ("l = [1, 2]\nx = l[2]", 3, 7, "index 2 is out of range"),
         ("l = [1, 2]\nl[-1] = 0", 3, 3, "index -1 is out of range"),
         ("x = 1 / 0", 2, 7, "division by zero"),

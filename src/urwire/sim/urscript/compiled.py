@@ -122,6 +122,14 @@ def fault_at(exc: ValueFault, node: ast.Node) -> URScriptRuntimeError:
     return URScriptRuntimeError(str(exc), node.line, node.column)
 
 
+def gather(gens: Sequence[Code], loc: Loc) -> Generator[Any, None, list[Any]]:
+    """The values of ``gens`` (generator functions) at ``loc``, in order."""
+    values = []
+    for value_of in gens:
+        values.append((yield from value_of(loc)))
+    return values
+
+
 def apply_gen(codes: Sequence[Compiled], op: Callable[..., Any], node: ast.Node) -> Compiled:
     """``op`` of the codes' values where some of them consume time (the compilers' slow path).
 
@@ -129,21 +137,57 @@ def apply_gen(codes: Sequence[Compiled], op: Callable[..., Any], node: ast.Node)
     """
     gens = tuple(generator_of(c) for c in codes)
 
-    def apply(loc: Loc) -> Generator[Any, None, Any]:
-        values = []
-        for value_of in gens:
-            values.append((yield from value_of(loc)))
+    def apply_waiting(loc: Loc) -> Generator[Any, None, Any]:
+        values = yield from gather(gens, loc)
         try:
             return op(*values)
         except ValueFault as exc:
             raise fault_at(exc, node) from None
 
-    return Compiled(apply, True)
+    return Compiled(apply_waiting, True)
+
+
+def apply(codes: Sequence[Compiled], op: Callable[..., Any], node: ast.Node) -> Compiled:
+    """``op`` of the codes' values; a :class:`ValueFault` from ``op`` is reported at ``node``.
+
+    ``codes`` are one or two operands; where none of them consumes time (the fast path of
+    operators and lookups) this is one plain closure, else :func:`apply_gen`.
+    """
+    if any(c.gen for c in codes):
+        return apply_gen(codes, op, node)
+    if len(codes) == 1:
+        only = codes[0].fn
+
+        def apply_one(loc: Loc) -> Any:
+            try:
+                return op(only(loc))
+            except ValueFault as exc:
+                raise fault_at(exc, node) from None
+
+        return Compiled(apply_one, False)
+    first, second = (c.fn for c in codes)
+
+    def apply_two(loc: Loc) -> Any:
+        try:
+            return op(first(loc), second(loc))
+        except ValueFault as exc:
+            raise fault_at(exc, node) from None
+
+    return Compiled(apply_two, False)
 
 
 def condition(value: Any, node: ast.Node) -> bool:
     try:
         return truth(value)
+    except ValueFault as exc:
+        raise fault_at(exc, node) from None
+
+
+def operate(op: Callable[[Any, Any], Any], a: Any, b: Any, node: ast.Node) -> Any:
+    """``op(a, b)``, a :class:`ValueFault` reported at ``node``: the general case of a closure
+    that handles the common operand types itself."""
+    try:
+        return op(a, b)
     except ValueFault as exc:
         raise fault_at(exc, node) from None
 

@@ -448,16 +448,16 @@ class Compiler(ExpressionCompiler):
                     return None
 
                 return Compiled(run_if, False)
+            plain: tuple[tuple[Code, Code, ast.Node], ...]
             plain = tuple((t.fn, b.fn, n) for t, b, n in branches)
-            other_plain = orelse.fn if orelse is not None else None
+            if orelse is not None:  # the else branch: one whose test always holds
+                plain += ((_holds, orelse.fn, stmt),)
 
             def run_if_chain(loc: Loc) -> Any:
                 for test, body, node in plain:
                     c = test(loc)
                     if c is True or (c is not False and condition(c, node)):
                         return body(loc)
-                if other_plain is not None:
-                    return other_plain(loc)
                 return None
 
             return Compiled(run_if_chain, False)
@@ -501,11 +501,9 @@ class Compiler(ExpressionCompiler):
                         raise too_long()
                     result = body(loc)
                     if result is not None:
-                        if result is BREAK:
-                            return None
                         if result is CONTINUE:
                             continue
-                        return result
+                        return None if result is BREAK else result
 
             return Compiled(run_while, False)
         test_g, body_g = generator_of(test_c), generator_of(body_c)
@@ -520,11 +518,9 @@ class Compiler(ExpressionCompiler):
                     raise too_long()
                 result = yield from body_g(loc)
                 if result is not None:
-                    if result is BREAK:
-                        return None
                     if result is CONTINUE:
                         continue
-                    return result
+                    return None if result is BREAK else result
 
         return Compiled(run_gen_while, True)
 
@@ -683,6 +679,10 @@ class Compiler(ExpressionCompiler):
                 raise fault_at(exc, node) from None
 
         return self.store(target.target, Compiled(replaced, False))
+
+
+def _holds(loc: Loc) -> bool:
+    return True
 
 
 def _set_item2(outer: Any, at: Any, at2: Any, value: Any) -> Any:

@@ -17,10 +17,13 @@ from urwire.sim.urscript.compiled import (
     Compiled,
     KillSelf,
     Return,
+    apply,
     apply_gen,
     condition,
     fault_at,
+    gather,
     generator_of,
+    operate,
 )
 from urwire.sim.urscript.errors import URScriptRuntimeError, URScriptSyntaxError
 from urwire.sim.urscript.values import (
@@ -112,56 +115,33 @@ class ExpressionCompiler:
         name = node.id
         line, column = node.line, node.column
 
-        def missing() -> URScriptRuntimeError:
-            return URScriptRuntimeError(f"variable {name!r} is not initialized", line, column)
-
-        if self.is_global(name):
-            g = self.g
-
-            def read_global(loc: Loc) -> Any:
-                try:
-                    return g[name]
-                except KeyError:
-                    raise missing() from None
-
-            return Compiled(read_global, False)
-
-        def read_local(loc: Loc) -> Any:
+        def read(scope: Loc, _loc: Loc | None = None) -> Any:
             try:
-                return loc[name]
+                return scope[name]
             except KeyError:
-                raise missing() from None
+                error = f"variable {name!r} is not initialized"
+                raise URScriptRuntimeError(error, line, column) from None
 
-        return Compiled(read_local, False)
+        if self.is_global(name):  # bound to the globals, it ignores the locals it is called with
+            return Compiled(types.MethodType(read, self.g), False)
+        return Compiled(read, False)
 
     def expr_Index(self, node: ast.Index) -> Compiled:
         container = self.expr(node.target)
         index = self.expr(node.index)
-        second = self.expr(node.second) if node.second is not None else None
-        if container.gen or index.gen or (second is not None and second.gen):
-            item = apply_gen((container, index), get_item, node)
-            return item if second is None else apply_gen((item, second), get_item, node)
+        if node.second is not None:  # a matrix element: its row, then the element
+            row = apply((container, index), get_item, node)
+            return apply((row, self.expr(node.second)), get_item, node)
+        if container.gen or index.gen:
+            return apply_gen((container, index), get_item, node)
         get_seq, get_at = container.fn, index.fn
-        if second is not None:
-            get_second = second.fn
-
-            def index2(loc: Loc) -> Any:
-                try:
-                    return get_item(get_item(get_seq(loc), get_at(loc)), get_second(loc))
-                except ValueFault as exc:
-                    raise fault_at(exc, node) from None
-
-            return Compiled(index2, False)
 
         def index1(loc: Loc) -> Any:
             seq = get_seq(loc)
             at = get_at(loc)
             if type(seq) is list and type(at) is int and 0 <= at < len(seq):
                 return seq[at]
-            try:
-                return get_item(seq, at)
-            except ValueFault as exc:
-                raise fault_at(exc, node) from None
+            return operate(get_item, seq, at, node)
 
         return Compiled(index1, False)
 
@@ -193,49 +173,26 @@ class ExpressionCompiler:
             op = negate
         else:
             op = plus
-        if operand.gen:
-            return apply_gen((operand,), op, node)
-        fn = operand.fn
-
-        def unary(loc: Loc) -> Any:
-            try:
-                return op(fn(loc))
-            except ValueFault as exc:
-                raise fault_at(exc, node) from None
-
-        return Compiled(unary, False)
+        return apply((operand,), op, node)
 
     def expr_Binary(self, node: ast.Binary) -> Compiled:
         left = self.expr(node.left)
         right = self.expr(node.right)
         op = BINARY_OPERATORS[node.op]
-        if left.gen or right.gen:
-            return apply_gen((left, right), op, node)
+        fast = _FAST_NUMERIC.get(node.op)
+        if fast is None or left.gen or right.gen:
+            return apply((left, right), op, node)
         lf, rf = left.fn, right.fn
-        symbol = node.op
-        if symbol in ("+", "-", "*", "<", ">", "<=", ">=", "==", "!="):
-            fast = _FAST_NUMERIC[symbol]
 
-            def numeric(loc: Loc) -> Any:
-                a = lf(loc)
-                b = rf(loc)
-                ta, tb = type(a), type(b)
-                if (ta is int or ta is float) and (tb is int or tb is float):
-                    return fast(a, b)
-                try:
-                    return op(a, b)
-                except ValueFault as exc:
-                    raise fault_at(exc, node) from None
+        def numeric(loc: Loc) -> Any:  # numbers skip the value model's type dispatch
+            a = lf(loc)
+            b = rf(loc)
+            ta, tb = type(a), type(b)
+            if (ta is int or ta is float) and (tb is int or tb is float):
+                return fast(a, b)
+            return operate(op, a, b, node)
 
-            return Compiled(numeric, False)
-
-        def binary(loc: Loc) -> Any:
-            try:
-                return op(lf(loc), rf(loc))
-            except ValueFault as exc:
-                raise fault_at(exc, node) from None
-
-        return Compiled(binary, False)
+        return Compiled(numeric, False)
 
     def expr_Logical(self, node: ast.Logical) -> Compiled:
         left = self.expr(node.left)
@@ -434,18 +391,13 @@ class ExpressionCompiler:
         arg_gens = tuple(generator_of(c) for c in codes)
 
         def call_gen(loc: Loc) -> Generator[Any, None, Any]:
-            values = []
-            for fn in arg_gens:
-                values.append((yield from fn(loc)))
+            values = yield from gather(arg_gens, loc)
             try:
                 result = invoke(loc, values)
+                if blocking and isinstance(result, types.GeneratorType):
+                    result = yield from result
             except Exception as exc:
                 raise failed(exc) from exc
-            if blocking and isinstance(result, types.GeneratorType):
-                try:
-                    result = yield from result
-                except Exception as exc:
-                    raise failed(exc) from exc
             if state.aborted:
                 raise KillSelf()
             return result
@@ -485,33 +437,8 @@ class ExpressionCompiler:
                     f"{fname}(): function calls nested more than {max_depth} deep", line, column
                 )
 
-        if function.may_yield or any(c.gen for c in codes):
-            arg_gens = tuple(generator_of(c) for c in codes)
-
-            def call_gen(loc: Loc) -> Generator[Any, None, Any]:
-                values = []
-                for fn in arg_gens:
-                    values.append((yield from fn(loc)))
-                call_loc = bind(values)
-                caller_pos = state.pos
-                enter()
-                try:
-                    body = function.code
-                    assert body is not None
-                    if function.gen:
-                        result = yield from body(call_loc)
-                    else:
-                        result = body(call_loc)
-                finally:
-                    state.depth -= 1
-                    state.pos = caller_pos
-                return result.value if type(result) is Return else None
-
-            return Compiled(call_gen, True)
-        fns = tuple(c.fn for c in codes)
-
-        def call(loc: Loc) -> Any:
-            call_loc = bind([fn(loc) for fn in fns])
+        def run(call_loc: Loc) -> Any:
+            """The call of a body that does not consume time, its arguments bound."""
             caller_pos = state.pos
             enter()
             try:
@@ -523,7 +450,27 @@ class ExpressionCompiler:
                 state.pos = caller_pos
             return result.value if type(result) is Return else None
 
-        return Compiled(call, False)
+        if function.may_yield or any(c.gen for c in codes):
+            arg_gens = tuple(generator_of(c) for c in codes)
+
+            def call_gen(loc: Loc) -> Generator[Any, None, Any]:
+                call_loc = bind((yield from gather(arg_gens, loc)))
+                if not function.gen:
+                    return run(call_loc)
+                caller_pos = state.pos
+                enter()
+                try:
+                    body = function.code
+                    assert body is not None
+                    result = yield from body(call_loc)
+                finally:
+                    state.depth -= 1
+                    state.pos = caller_pos
+                return result.value if type(result) is Return else None
+
+            return Compiled(call_gen, True)
+        fns = tuple(c.fn for c in codes)
+        return Compiled(lambda loc: run(bind([fn(loc) for fn in fns])), False)
 
 
 _FAST_NUMERIC: dict[str, Callable[[Any, Any], Any]] = {
