@@ -14,7 +14,7 @@ from urwire import kinematics
 from urwire.enums import RobotMode, RuntimeState
 from urwire.sim.robot import SimulatedRobot
 from urwire.sim.urscript.builtins import BUILTINS, REQUIRED, BuiltinError, format_value
-from urwire.sim.urscript.context import ScriptContext
+from urwire.sim.urscript.context import ScriptContext, ScriptMessage
 from urwire.sim.urscript.values import Pose
 
 Q0 = [0.1, -1.2, 1.5, -1.8, -1.57, 0.3]
@@ -22,10 +22,8 @@ QA = [0.6, -1.0, 1.2, -1.7, -1.4, 0.9]
 
 
 class Messages(list[tuple[str, str | None, str, bool]]):
-    def __call__(
-        self, text: str, title: str | None = None, kind: str = "text", *, blocking: bool = False
-    ) -> None:
-        self.append((text, title, kind, blocking))
+    def __call__(self, message: ScriptMessage) -> None:
+        self.append((message.text, message.title, message.kind, message.blocking))
 
 
 def make_ctx(q: list[float] = Q0) -> tuple[ScriptContext, Messages]:

@@ -12,8 +12,9 @@ import contextlib
 import logging
 import math
 import random
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Literal, Protocol
+from typing import Any, Literal
 
 from urwire.enums import RuntimeState
 from urwire.kinematics import RobotModel
@@ -27,6 +28,7 @@ __all__ = [
     "MessageKind",
     "MessageSink",
     "ScriptContext",
+    "ScriptMessage",
     "Watchdog",
     "WatchdogAction",
 ]
@@ -39,23 +41,22 @@ PROGRAM_STOP_DECELERATION = 10.0  # rad/s^2 of the leading joint when a program 
 _logger = logging.getLogger("urwire.sim.script")
 
 
-class MessageSink(Protocol):
-    """Receives ``textmsg`` (kind "text") and ``popup`` (kind "popup", "warning", "error")."""
+@dataclass(frozen=True)
+class ScriptMessage:
+    """What a program says: ``textmsg`` (kind "text") or ``popup`` (kind "popup", "warning",
+    "error")."""
 
-    def __call__(
-        self,
-        text: str,
-        title: str | None = None,
-        kind: MessageKind = "text",
-        *,
-        blocking: bool = False,
-    ) -> None: ...
+    text: str
+    title: str | None = None
+    kind: MessageKind = "text"
+    blocking: bool = False
 
 
-def _discard(
-    text: str, title: str | None = None, kind: MessageKind = "text", *, blocking: bool = False
-) -> None:
-    return None
+MessageSink = Callable[[ScriptMessage], None]
+
+
+def discard_message(message: ScriptMessage) -> None:
+    """The sink of a program no one listens to (any more)."""
 
 
 @dataclass
@@ -95,7 +96,7 @@ class ScriptContext:
     """The robot a program drives, where its messages go, and what it has set up."""
 
     robot: SimulatedRobot
-    message: MessageSink = _discard
+    message: MessageSink = discard_message
     seed: int = 0
     watchdogs: dict[str, Watchdog] = field(default_factory=dict)
     force_settings: ForceModeSettings | None = None
@@ -199,10 +200,11 @@ class ScriptContext:
                 action=watchdog.action,
             )
             self.message(
-                f"RTDE watchdog: {watchdog.variable} was not updated within "
-                f"{watchdog.period:.6g} s; program {outcome}",
-                None,
-                "warning",
+                ScriptMessage(
+                    f"RTDE watchdog: {watchdog.variable} was not updated within "
+                    f"{watchdog.period:.6g} s; program {outcome}",
+                    kind="warning",
+                )
             )
             if watchdog.action == "pause":
                 robot.pause_program()

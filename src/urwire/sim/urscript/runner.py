@@ -17,16 +17,10 @@ from urwire.primary.messages import PopupMessage, ProgramLabelMessage, TextMessa
 from urwire.sim.program_runner import RunnerEnvironment, ScriptCompileError, ScriptRuntimeError
 from urwire.sim.urscript import ast
 from urwire.sim.urscript.builtins import BUILTINS
-from urwire.sim.urscript.context import MessageKind, ScriptContext
+from urwire.sim.urscript.context import ScriptContext, ScriptMessage, discard_message
 from urwire.sim.urscript.errors import URScriptRuntimeError, URScriptSyntaxError
 from urwire.sim.urscript.interpreter import Interpreter
 from urwire.sim.urscript.parser import parse
-
-
-def _discard_message(
-    text: str, title: str | None = None, kind: MessageKind = "text", *, blocking: bool = False
-) -> None:
-    """Where a finished program's messages go: nowhere."""
 
 
 @functools.lru_cache(maxsize=8)
@@ -85,7 +79,7 @@ class URScriptRunner:
         """Cut the references back to this runner (its callbacks), so reference counting frees
         a finished program: the simulator freezes compiled programs out of the cyclic
         collector's way (``urwire.sim.pauses``), which then never sees them again."""
-        self.context.message = _discard_message
+        self.context.message = discard_message
         self.interpreter.on_label = None
 
     # -- reporting -------------------------------------------------------------------------
@@ -113,25 +107,21 @@ class URScriptRunner:
             )
         )
 
-    def _message(
-        self,
-        text: str,
-        title: str | None = None,
-        kind: MessageKind = "text",
-        *,
-        blocking: bool = False,
-    ) -> None:
+    def _message(self, message: ScriptMessage) -> None:
         env = self.environment
+        kind = message.kind
         if kind == "text":
-            env.emit(TextMessage(text, timestamp=env.timestamp, source=MessageSource.RT_MACHINE))
+            env.emit(
+                TextMessage(message.text, timestamp=env.timestamp, source=MessageSource.RT_MACHINE)
+            )
             return
         env.emit(
             PopupMessage(
                 warning=kind == "warning",
                 error=kind == "error",
-                blocking=blocking,
-                title=(title or "").encode("utf-8")[:255].decode("utf-8", "ignore"),
-                text=text,
+                blocking=message.blocking,
+                title=(message.title or "").encode("utf-8")[:255].decode("utf-8", "ignore"),
+                text=message.text,
                 timestamp=env.timestamp,
                 source=MessageSource.RT_MACHINE,
             )

@@ -6,12 +6,12 @@ from typing import Any
 
 from urwire.sim.urscript.builtins.registry import _bool, _builtin
 from urwire.sim.urscript.builtins.strings import format_value
-from urwire.sim.urscript.context import MessageKind, ScriptContext
+from urwire.sim.urscript.context import MessageKind, ScriptContext, ScriptMessage
 
 
 @_builtin("textmsg", "s1", ("s2", ""))
 def textmsg(ctx: ScriptContext, s1: Any, s2: Any) -> None:
-    ctx.message(format_value(s1) + format_value(s2), None, "text")
+    ctx.message(ScriptMessage(format_value(s1) + format_value(s2)))
 
 
 @_builtin(
@@ -25,4 +25,4 @@ def popup(ctx: ScriptContext, s: Any, title: Any, warning: Any, error: Any, bloc
     elif _bool(warning, "warning"):
         kind = "warning"
     ctx.robot.popup_text = text
-    ctx.message(text, format_value(title), kind, blocking=_bool(blocking, "blocking"))
+    ctx.message(ScriptMessage(text, format_value(title), kind, _bool(blocking, "blocking")))
