@@ -66,7 +66,7 @@ def _count(value: Any) -> int:
     return number
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)  # one per timed wait, read at every step of it
 class _Timeout:
     """A wait of ``steps`` control steps and at least ``seconds`` of wall-clock time."""
 
