@@ -448,16 +448,16 @@ class Compiler(ExpressionCompiler):
                     return None
 
                 return Compiled(run_if, False)
-            plain: tuple[tuple[Code, Code, ast.Node], ...]
             plain = tuple((t.fn, b.fn, n) for t, b, n in branches)
-            if orelse is not None:  # the else branch: one whose test always holds
-                plain += ((_holds, orelse.fn, stmt),)
+            other_plain = orelse.fn if orelse is not None else None
 
             def run_if_chain(loc: Loc) -> Any:
                 for test, body, node in plain:
                     c = test(loc)
                     if c is True or (c is not False and condition(c, node)):
                         return body(loc)
+                if other_plain is not None:
+                    return other_plain(loc)
                 return None
 
             return Compiled(run_if_chain, False)
@@ -679,10 +679,6 @@ class Compiler(ExpressionCompiler):
                 raise fault_at(exc, node) from None
 
         return self.store(target.target, Compiled(replaced, False))
-
-
-def _holds(loc: Loc) -> bool:
-    return True
 
 
 def _set_item2(outer: Any, at: Any, at2: Any, value: Any) -> Any:

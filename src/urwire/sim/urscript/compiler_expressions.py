@@ -437,8 +437,12 @@ class ExpressionCompiler:
                     f"{fname}(): function calls nested more than {max_depth} deep", line, column
                 )
 
-        def run(call_loc: Loc) -> Any:
-            """The call of a body that does not consume time, its arguments bound."""
+        fns = tuple(c.fn for c in codes)
+
+        def call(loc: Loc, bound: Loc | None = None) -> Any:
+            """The call of a body that does not consume time; the waiting path passes the
+            arguments it evaluated, bound (``bound``)."""
+            call_loc = bind([fn(loc) for fn in fns]) if bound is None else bound
             caller_pos = state.pos
             enter()
             try:
@@ -456,7 +460,7 @@ class ExpressionCompiler:
             def call_gen(loc: Loc) -> Generator[Any, None, Any]:
                 call_loc = bind((yield from gather(arg_gens, loc)))
                 if not function.gen:
-                    return run(call_loc)
+                    return call(loc, call_loc)
                 caller_pos = state.pos
                 enter()
                 try:
@@ -469,8 +473,7 @@ class ExpressionCompiler:
                 return result.value if type(result) is Return else None
 
             return Compiled(call_gen, True)
-        fns = tuple(c.fn for c in codes)
-        return Compiled(lambda loc: run(bind([fn(loc) for fn in fns])), False)
+        return Compiled(call, False)
 
 
 _FAST_NUMERIC: dict[str, Callable[[Any, Any], Any]] = {
