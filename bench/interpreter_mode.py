@@ -19,6 +19,7 @@ import statistics
 import time
 
 from _common import print_table, write_json
+from urwire.dashboard import DashboardClient
 from urwire.errors import InterpreterError
 from urwire.interpreter import InterpreterClient
 from urwire.primary.client import PrimaryClient
@@ -81,8 +82,12 @@ def main() -> None:
     args = parser.parse_args()
     n = args.statements
     runs: dict[str, list[float]] = {name: [] for name in CLIENTS}
-    with sim_process() as sim:
+    with sim_process(args=["--timing", "fast"]) as sim:
         host, port = sim.host, sim.ports["interpreter"]
+        with DashboardClient(host, sim.ports["dashboard"]) as dashboard:
+            # A controller runs no program while the arm is off or braked.
+            dashboard.power_on(wait=True, timeout=30)
+            dashboard.brake_release(wait=True, timeout=30)
         with PrimaryClient(host, sim.ports["primary"]) as primary:
             primary.send_script(PROGRAM)
         with InterpreterClient(host, port) as interpreter:
