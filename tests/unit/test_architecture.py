@@ -49,6 +49,7 @@ SANS_IO_CORES = [
     "version.py",
     "enums.py",
     "client_base.py",
+    "forwarding.py",
     "lazy.py",
     # PolyScope programs -> URScript: bytes in, text out; no simulator, no socket
     *(f"program/{path.name}" for path in sorted((SRC / "program").glob("*.py"))),
@@ -56,6 +57,7 @@ SANS_IO_CORES = [
 IO_MODULES = {"socket", "selectors", "asyncio", "threading", "ssl", "subprocess"}
 CORE_PACKAGES = (
     "urwire.client_base",
+    "urwire.forwarding",
     "urwire.errors",
     "urwire.version",
     "urwire.enums",

@@ -24,6 +24,7 @@ from typing import Any, Generic, TypeVar
 from urwire import errors
 from urwire.client_base import ClientBase, ClosesOnExit
 from urwire.enums import ReportLevel
+from urwire.forwarding import Forwarded
 from urwire.primary.messages import (
     PROGRAM_STARTED,
     PROGRAM_STOPPED,
@@ -504,20 +505,16 @@ class PrimaryBase(ClientBase):
         """The controller software version from the VERSION message."""
         return self.version_message.version
 
-    @property
-    def latest_state(self) -> RobotState | None:
-        """The newest robot state received, without waiting or checking the connection."""
-        return self._session.latest_state
-
-    @property
-    def recent_messages(self) -> deque[RobotMessage]:
-        """The robot messages received (bounded; oldest dropped first)."""
-        return self._session.recent_messages
-
-    @property
-    def decode_errors(self) -> int:
-        """Messages skipped because their content did not decode."""
-        return self._session.decode_errors
+    latest_state = Forwarded[RobotState | None](
+        "_session.latest_state",
+        "The newest robot state received, without waiting or checking the connection.",
+    )
+    recent_messages = Forwarded[deque[RobotMessage]](
+        "_session.recent_messages", "The robot messages received (bounded; oldest dropped first)."
+    )
+    decode_errors = Forwarded[int](
+        "_session.decode_errors", "Messages skipped because their content did not decode."
+    )
 
     def _wait_slice(self, deadline: float, wait: float, what: str, now: float) -> float:
         """How long the next wait for ``what`` may last at ``now``; raises once ``deadline`` has

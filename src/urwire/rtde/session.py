@@ -19,6 +19,7 @@ from typing import Any, TypeVar
 
 from urwire import errors
 from urwire.client_base import ClientBase
+from urwire.forwarding import Forwarded
 from urwire.rtde.packets import MessageLevel, TextMessage
 from urwire.rtde.protocol import (
     NEED_DATA,
@@ -452,14 +453,13 @@ class RTDEBase(ConnectionSettings, ClientBase):
         self._lost_at = 0.0
         self._init_transport()
 
-    @property
-    def preferred_protocol(self) -> int:
-        return self._session.preferred_protocol
-
-    @property
-    def protocol_version(self) -> int:
-        """The negotiated RTDE protocol version (1 until a version is accepted)."""
-        return self._session.conn.protocol_version
+    preferred_protocol = Forwarded[int](
+        "_session.preferred_protocol", "The RTDE protocol version asked for on connecting."
+    )
+    protocol_version = Forwarded[int](
+        "_session.conn.protocol_version",
+        "The negotiated RTDE protocol version (1 until a version is accepted).",
+    )
 
     @property
     def controller_version(self) -> ControllerVersion:
@@ -468,23 +468,22 @@ class RTDEBase(ConnectionSettings, ClientBase):
             raise errors.NotConnectedError("not connected: the controller version is not known yet")
         return version
 
-    @property
-    def output_recipe(self) -> OutputRecipe | None:
-        return self._session.conn.output_recipe
+    output_recipe = Forwarded[OutputRecipe | None](
+        "_session.conn.output_recipe", "The output recipe set up, or None."
+    )
 
     @property
     def input_recipes(self) -> list[InputRecipe]:
         return list(self._session.setup.inputs)
 
-    @property
-    def messages(self) -> deque[TextMessage]:
-        """Text messages the controller sent (bounded; oldest dropped first)."""
-        return self._session.log.messages
-
-    @property
-    def gaps(self) -> list[Gap]:
-        """One entry per reconnect: when the stream stopped and resumed, packages missed."""
-        return self._session.gaps
+    messages = Forwarded[deque[TextMessage]](
+        "_session.log.messages",
+        "Text messages the controller sent (bounded; oldest dropped first).",
+    )
+    gaps = Forwarded[list[Gap]](
+        "_session.gaps",
+        "One entry per reconnect: when the stream stopped and resumed, packages missed.",
+    )
 
     @property
     def skipped(self) -> int:
@@ -495,9 +494,9 @@ class RTDEBase(ConnectionSettings, ClientBase):
     def skipped(self, value: int) -> None:
         self._session.skipped = value
 
-    @property
-    def is_started(self) -> bool:
-        return self._session.conn.started
+    is_started = Forwarded[bool](
+        "_session.conn.started", "True from an accepted START until an accepted PAUSE."
+    )
 
     def _lost_error(self) -> errors.ConnectionLostError:
         error = errors.ConnectionLostError(
