@@ -1,10 +1,11 @@
 """Docs-build extension: what gets its signature when the package loads renders with it.
 
-The reference is read from the source without running it, so two kinds of object would render
-differently from ``help()``: a twin command made from a table (``name = Preset(...)``) would
-show as a class attribute, and a function that takes another's parameters (``*args, **kwargs``
-given ``__signature__``) as ``(*args, **kwargs)``. This looks them up in the loaded package and
-renders the method, or the parameters, that ``help()`` shows.
+The reference is read from the source without running it, so three kinds of object would render
+differently from ``help()``: a twin command made from a table (``name = Preset(...)``) and a
+forwarded attribute (``name = Forwarded[T](path, doc)``) would show as class attributes, and a
+function that takes another's parameters (``*args, **kwargs`` given ``__signature__``) as
+``(*args, **kwargs)``. This looks them up in the loaded package and renders the method, the
+typed property, or the parameters, that ``help()`` shows.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ from typing import Any
 
 import griffe
 
+from urwire.forwarding import Forwarded
 from urwire.twin import Declared
 
 _KINDS = {
@@ -59,6 +61,17 @@ def _method(attribute: griffe.Attribute, declared: Declared[Any, Any, Any]) -> g
     return method
 
 
+def _property(attribute: griffe.Attribute, forwarded: Forwarded[Any]) -> None:
+    """Show ``name = Forwarded[T](path, doc)`` as the read-only property of type ``T`` it is."""
+    value = attribute.value
+    if isinstance(value, griffe.ExprCall) and isinstance(value.function, griffe.ExprSubscript):
+        attribute.annotation = value.function.slice
+    attribute.value = None
+    attribute.labels = {"property"}
+    if forwarded.__doc__:
+        attribute.docstring = griffe.Docstring(forwarded.__doc__, parent=attribute)
+
+
 def _objects(obj: griffe.Object) -> list[griffe.Object]:
     found = [obj]
     for member in obj.members.values():
@@ -75,8 +88,9 @@ def _runtime(obj: griffe.Object) -> Any:
 
 
 class RuntimeSignatures(griffe.Extension):
-    """Render :class:`urwire.twin.Declared` class attributes as the methods they become, and
-    module functions with the ``__signature__`` they are given."""
+    """Render :class:`urwire.twin.Declared` class attributes as the methods they become,
+    :class:`urwire.forwarding.Forwarded` ones as the properties they are, and module functions
+    with the ``__signature__`` they are given."""
 
     def on_package(self, *, pkg: griffe.Module, **kwargs: Any) -> None:
         for obj in _objects(pkg):
@@ -89,3 +103,5 @@ class RuntimeSignatures(griffe.Extension):
                     value = inspect.getattr_static(runtime, name, None)
                     if isinstance(member, griffe.Attribute) and isinstance(value, Declared):
                         obj.set_member(name, _method(member, value))
+                    elif isinstance(member, griffe.Attribute) and isinstance(value, Forwarded):
+                        _property(member, value)

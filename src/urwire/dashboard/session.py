@@ -37,6 +37,7 @@ from urwire import errors
 from urwire.client_base import ClientBase
 from urwire.dashboard import commands as cmd
 from urwire.dashboard.tracker import DiscardedLine, PendingReply, ReplyTracker
+from urwire.forwarding import Forwarded
 from urwire.procedure import Clock, Run, Sleep
 from urwire.version import ControllerVersion
 
@@ -395,20 +396,18 @@ class DashboardBase(ClientBase):
             raise errors.InvalidValueError(f"timeout must be positive, not {value}")
         self._session.timeout = value
 
-    @property
-    def version_info(self) -> cmd.PolyscopeVersion | None:
-        """The controller's ``PolyscopeVersion`` as read on connect (None if it did not answer)."""
-        return self._session.version_info
-
-    @property
-    def controller_version(self) -> ControllerVersion | None:
-        """The software version commands are gated by (None: not known, nothing is gated)."""
-        return self._session.controller_version
-
-    @property
-    def discarded(self) -> deque[DiscardedLine]:
-        """Lines received that answered no waiting command (strays, late replies), bounded."""
-        return self._session.discarded
+    version_info = Forwarded[cmd.PolyscopeVersion | None](
+        "_session.version_info",
+        "The controller's ``PolyscopeVersion`` as read on connect (None if it did not answer).",
+    )
+    controller_version = Forwarded[ControllerVersion | None](
+        "_session.controller_version",
+        "The software version commands are gated by (None: not known, nothing is gated).",
+    )
+    discarded = Forwarded[deque[DiscardedLine]](
+        "_session.discarded",
+        "Lines received that answered no waiting command (strays, late replies), bounded.",
+    )
 
 
 def _show(value: Any) -> str:
