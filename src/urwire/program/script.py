@@ -11,7 +11,7 @@ from urwire.program.names import label_text
 __all__ = ["LabelInfo", "Labels", "ScriptWriter", "number", "pose_literal"]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class LabelInfo:
     """What one ``$ N`` marker stands for: the node, its label and its place in the tree."""
 
