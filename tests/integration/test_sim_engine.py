@@ -14,10 +14,11 @@ from urwire.enums import RobotMode, RuntimeState, SafetyMode
 from urwire.primary import PrimaryClient
 from urwire.rtde.client import RTDEClient
 from urwire.sim import faults
-from urwire.sim.simulator import ClockError, Simulator
-from urwire.testing import loopback_address
+from urwire.sim.simulator import DEFAULT_PORTS, ClockError, Simulator
+from urwire.testing import loopback_address, loopback_block
 
-ONLY_RTDE = dict(dashboard_port=None, primary_port=None, secondary_port=None, realtime_port=None)
+# Every other interface off (rtde_port is each test's choice).
+ONLY_RTDE = {f"{interface}_port": None for interface in DEFAULT_PORTS if interface != "rtde"}
 
 MOVES = """def moves():
   movej([0.4, -1.3, 1.1, -1.2, -1.5, 0.2], a=1.2, v=0.8)
@@ -255,7 +256,7 @@ def urwire_threads() -> list[str]:
 
 def test_every_simulator_of_a_process_shares_one_clock_and_one_io_thread() -> None:
     before = urwire_threads()
-    with Simulator.fleet(3, loopback_address(), rtde_port=0, **ONLY_RTDE) as fleet:
+    with Simulator.fleet(3, loopback_block(3)[0], rtde_port=0, **ONLY_RTDE) as fleet:
         with Simulator(loopback_address(), rtde_port=0, **ONLY_RTDE):
             assert urwire_threads() == ["urwire-sim-clock", "urwire-sim-io"]
         steps = [sim.robot.step_count for sim in fleet]

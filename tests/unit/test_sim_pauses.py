@@ -11,12 +11,13 @@ import pytest
 from urwire.sim import Simulator, pauses
 from urwire.sim.program_runner import RunnerEnvironment
 from urwire.sim.robot import SimulatedRobot
+from urwire.sim.simulator import DEFAULT_PORTS
 from urwire.sim.urscript.runner import URScriptRunner
 from urwire.testing import large_program
 
-NO_PORTS = dict.fromkeys(
-    ("rtde_port", "dashboard_port", "primary_port", "secondary_port", "realtime_port")
-)
+# Every interface off: this simulator is on the default 127.0.0.1, where the docs' examples
+# listen on the controller's fixed ports.
+NO_PORTS = dict.fromkeys(f"{interface}_port" for interface in DEFAULT_PORTS)
 
 
 @pytest.fixture
@@ -81,7 +82,8 @@ def test_switched_off_it_changes_nothing() -> None:
 def test_while_a_clock_runs_no_thread_holds_the_interpreter_for_long() -> None:
     pauses.set_enabled(True)
     interval = sys.getswitchinterval()
-    with Simulator(clock="virtual", **NO_PORTS):
+    with Simulator(clock="virtual", **NO_PORTS) as sim:
+        assert sim.ports == {}  # it listens nowhere, so it cannot clash with anyone
         assert sys.getswitchinterval() <= pauses.CLOCK_SWITCH_INTERVAL
     assert sys.getswitchinterval() == interval
 
