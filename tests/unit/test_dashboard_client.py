@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import select
 import socket
 import threading
 from collections.abc import Callable, Iterator, Sequence
@@ -17,6 +18,11 @@ from urwire.enums import ProgramState, RobotMode, SafetyMode
 
 CLOSE = object()
 """In a handler's reply list: close the connection after sending the lines before it."""
+
+CLOSE_UNREAD = object()
+"""In a handler's reply list: after the lines before it, close once the client's next command has
+arrived, without reading it, as a server whose close of an idle connection crosses the command
+(the client's system then sees a reset, not an orderly end)."""
 
 Reply = str | Sequence[object] | None
 Handler = Callable[[str, int], Reply]
@@ -75,27 +81,31 @@ class ScriptedServer:
     def _serve(self, conn: socket.socket, number: int) -> None:
         conn.settimeout(0.05)
         conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)  # push() must not be held back
-        with conn:
-            conn.sendall((self.greeting + "\n").encode())
-            buffer = b""
-            while not self._stop.is_set():
-                try:
-                    data = conn.recv(4096)
-                except TimeoutError:
-                    continue
-                except OSError:
-                    break
-                if not data:
-                    break
-                buffer += data
-                while b"\n" in buffer:
-                    raw, buffer = buffer.split(b"\n", 1)
-                    line = raw.decode().rstrip()
-                    self.received.append(line)
-                    if not self._answer(conn, line, number):
-                        self.closed.set()
-                        return
-        self.closed.set()
+        try:
+            with conn:
+                self._converse(conn, number)
+        finally:
+            self.closed.set()  # only once the socket is closed: a test waits on it to go on
+
+    def _converse(self, conn: socket.socket, number: int) -> None:
+        conn.sendall((self.greeting + "\n").encode())
+        buffer = b""
+        while not self._stop.is_set():
+            try:
+                data = conn.recv(4096)
+            except TimeoutError:
+                continue
+            except OSError:
+                return
+            if not data:
+                return
+            buffer += data
+            while b"\n" in buffer:
+                raw, buffer = buffer.split(b"\n", 1)
+                line = raw.decode().rstrip()
+                self.received.append(line)
+                if not self._answer(conn, line, number):
+                    return
 
     def _answer(self, conn: socket.socket, line: str, number: int) -> bool:
         reply: Reply = self.version if line == "PolyscopeVersion" else self.handler(line, number)
@@ -104,13 +114,16 @@ class ScriptedServer:
         items: Sequence[object] = [reply] if isinstance(reply, str) else reply
         lines = []
         keep_open = True
+        unread = False
         for item in items:
-            if item is CLOSE:
-                keep_open = False
+            if item is CLOSE or item is CLOSE_UNREAD:
+                keep_open, unread = False, item is CLOSE_UNREAD
                 break
             lines.append(f"{item}\n")
         if lines:
             conn.sendall("".join(lines).encode())  # one send: strays arrive with the reply
+        if unread:
+            assert select.select([conn], [], [], 5)[0], "the client sent no next command"
         return keep_open
 
 
@@ -342,6 +355,22 @@ def test_reconnects_after_the_server_closed_an_idle_connection(
     assert server.received.count("power on") == 1
 
 
+def test_a_command_the_server_reset_unread_is_sent_again_on_a_new_connection(
+    serve: Callable[..., ScriptedServer],
+) -> None:
+    def handler(line: str, number: int) -> Reply:
+        if line == "robotmode" and number == 1:
+            return ["Robotmode: IDLE", CLOSE_UNREAD]
+        return {"power on": "Powering on"}.get(line, "?")
+
+    server = serve(handler)
+    with DashboardClient("127.0.0.1", server.port, timeout=2) as dashboard:
+        assert dashboard.robot_mode() is RobotMode.IDLE
+        dashboard.power_on()  # sent on the connection the server was closing: reset, unread
+    assert server.connections == 2
+    assert server.received.count("power on") == 1  # read only on the new connection
+
+
 def test_query_is_retried_once_after_connection_loss(serve: Callable[..., ScriptedServer]) -> None:
     def handler(line: str, number: int) -> Reply:
         if number == 1:
@@ -501,6 +530,26 @@ def test_not_connected_and_bad_timeout() -> None:
 
 def run(coroutine_factory: Callable[[], object]) -> None:
     asyncio.run(asyncio.wait_for(coroutine_factory(), 10))  # type: ignore[arg-type]
+
+
+def test_async_a_command_the_server_reset_unread_is_sent_again(
+    serve: Callable[..., ScriptedServer],
+) -> None:
+    def handler(line: str, number: int) -> Reply:
+        if line == "robotmode" and number == 1:
+            return ["Robotmode: IDLE", CLOSE_UNREAD]
+        return {"power on": "Powering on"}.get(line, "?")
+
+    server = serve(handler)
+
+    async def scenario() -> None:
+        async with AsyncDashboardClient("127.0.0.1", server.port, timeout=2) as dashboard:
+            assert await dashboard.robot_mode() is RobotMode.IDLE
+            await dashboard.power_on()
+
+    run(scenario)
+    assert server.connections == 2
+    assert server.received.count("power on") == 1
 
 
 def test_async_commands_and_gating(serve: Callable[..., ScriptedServer]) -> None:

@@ -120,6 +120,19 @@ def test_a_state_changing_command_is_not_retried() -> None:
     assert script.sent() == ["power on"]
 
 
+def test_a_state_changing_command_the_server_never_read_is_sent_again_once() -> None:
+    script = connected(
+        Dropped("reset", unread=True), cmd.GREETING, "URSoftware 5.12.0", "Powering on"
+    )
+    script.run(script.session.call(cmd.POWER_ON))
+    assert script.sent() == ["power on", "", "PolyscopeVersion", "power on"]
+    again = connected(Dropped("reset", unread=True), cmd.GREETING, "URSoftware 5.12.0")
+    again.answers.append(Dropped("reset", unread=True))
+    with pytest.raises(errors.ConnectionLostError):
+        again.run(again.session.call(cmd.POWER_ON))
+    assert again.sent().count("power on") == 2  # once more, not in a loop
+
+
 def test_a_command_the_version_lacks_is_refused_before_any_request() -> None:
     script = connected(version="3.15.8")
     with pytest.raises(errors.VersionError, match="not available on CB3"):

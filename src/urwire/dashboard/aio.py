@@ -56,6 +56,7 @@ class AsyncDashboardClient(DashboardBase, DashboardCommands, Awaiting, AsyncConn
         self._protocol: _LineProtocol | None = None
         self._waiters: dict[PendingReply, asyncio.Future[str | Dropped]] = {}
         self._failure: errors.Error | None = None
+        self._heard = False  # anything from the server since the last command went out
         self._lock = asyncio.Lock()
 
     # -- lifecycle ---------------------------------------------------------------------------------
@@ -163,7 +164,8 @@ class AsyncDashboardClient(DashboardBase, DashboardCommands, Awaiting, AsyncConn
         if request.data:
             transport = self._transport
             if transport is None or transport.is_closing():
-                return Dropped("closed by the server", self._failure)
+                return Dropped("closed by the server", self._failure, unread=True)
+            self._heard = False
             transport.write(request.data)
         if pending.reply is not None:
             return pending.reply
@@ -182,6 +184,7 @@ class AsyncDashboardClient(DashboardBase, DashboardCommands, Awaiting, AsyncConn
     def _on_data(self, protocol: _LineProtocol, data: bytes) -> None:
         if protocol is not self._protocol:
             return
+        self._heard = True
         try:
             answered = self._session.receive_data(data)
         except errors.RemoteProtocolError as exc:
@@ -198,7 +201,8 @@ class AsyncDashboardClient(DashboardBase, DashboardCommands, Awaiting, AsyncConn
             return
         self._transport, self._protocol = None, None
         reason = str(exc) if exc is not None else "closed by the server"
-        self._end_waiters(Dropped(reason, self._failure))
+        unread = isinstance(exc, ConnectionResetError) and not self._heard
+        self._end_waiters(Dropped(reason, self._failure, unread=unread))
 
     def _end_waiters(self, outcome: Dropped) -> None:
         waiters, self._waiters = self._waiters, {}

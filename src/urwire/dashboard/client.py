@@ -145,10 +145,13 @@ class DashboardClient(DashboardBase, DashboardCommands, Blocking, ConnectOnEnter
             if request.data:
                 sock.settimeout(request.timeout)
                 sock.sendall(request.data)
+        except (BrokenPipeError, ConnectionResetError) as exc:  # refused: nothing went out
+            return Dropped(exc.strerror or str(exc), unread=True)
         except OSError as exc:
             return Dropped(exc.strerror or str(exc))
         pending = request.pending
         deadline = time.monotonic() + request.timeout
+        heard = False  # anything from the server since the command went out
         while pending.reply is None:
             remaining = deadline - time.monotonic()
             if remaining <= 0:
@@ -158,10 +161,13 @@ class DashboardClient(DashboardBase, DashboardCommands, Blocking, ConnectOnEnter
                 data = sock.recv(_RECV_SIZE)
             except TimeoutError:
                 return TIMED_OUT
+            except ConnectionResetError as exc:
+                return Dropped(exc.strerror or str(exc), unread=not heard)
             except OSError as exc:
                 return Dropped(exc.strerror or str(exc))
             if not data:
                 return Dropped("closed by the server")
+            heard = True
             try:
                 self._session.receive_data(data)
             except errors.RemoteProtocolError as exc:

@@ -15,8 +15,11 @@ late reply is dropped when it arrives. If two replies are overdue at once the co
 step and is re-opened before the next command.
 
 Reconnecting: if the server closed the connection while idle, the next command re-connects first
-(nothing was sent, so this is safe for every command). If the connection breaks after a command was
-sent, a query is retried once on a new connection; a state-changing command raises
+(nothing was sent, so this is safe for every command). The server's close may also land just after
+that check: then the command cannot be sent, or the server resets the connection with the command
+unread (a TCP reset before any reply, the transport's :attr:`Dropped.unread`), and any command is
+sent once more on a new connection. If the connection breaks otherwise after a command was sent, a
+query is retried once on a new connection; a state-changing command raises
 :class:`~urwire.errors.ConnectionLostError`, since it may or may not have been executed.
 
 Waiting: ``wait=True`` polls the state a command leads to every :data:`~urwire.dashboard.commands.
@@ -111,6 +114,10 @@ class Dropped:
     reason: str
     error: errors.Error | None = None
     """The error to raise as it is (e.g. a line over the length limit), if any."""
+    unread: bool = False
+    """The server cannot have read the command: it was not sent (the connection was already
+    gone), or the connection was reset before any reply came, which a server's close does to a
+    connection it has not read everything from. An orderly close (EOF) is never this."""
 
 
 class _TimedOut:
@@ -124,6 +131,10 @@ TIMED_OUT = _TimedOut()
 
 class _Lost(Exception):
     """Internal: the connection ended while a reply was awaited (always converted)."""
+
+    def __init__(self, reason: str, *, unread: bool) -> None:
+        super().__init__(reason)
+        self.unread = unread
 
 
 class DashboardSession:
@@ -264,7 +275,8 @@ class DashboardSession:
                 reply = yield from self._exchange(command, line, timeout)
             except _Lost as exc:
                 yield Close()
-                if attempt == 0 and command is not None and command.idempotent:
+                retry = exc.unread or (command is not None and command.idempotent)
+                if attempt == 0 and retry:
                     continue
                 raise self._lost_error(line, command, str(exc)) from None
             self._after_reply(command, reply)
@@ -288,7 +300,7 @@ class DashboardSession:
             if outcome.error is not None:
                 yield Close()
                 raise outcome.error
-            raise _Lost(outcome.reason)
+            raise _Lost(outcome.reason, unread=outcome.unread)
         if outcome is not TIMED_OUT:  # pragma: no cover - the transports give only these
             raise AssertionError(f"unexpected exchange result {outcome!r}")
         self.tracker.abandon(pending)  # its reply is dropped when it arrives
