@@ -59,6 +59,7 @@ def test_configuration_calls(control: rtde_control.RTDEControlInterface) -> None
     assert control.kickWatchdog()
     with pytest.raises(ValueError):
         control.setWatchdog(0.0)
+    assert control.setWatchdog(1.0)  # back to the default limit for the module's other tests
     assert control.setTcp([0, 0, 0, 0, 0, 0])
     assert len(control.getJointTorques()) == 6
 
@@ -69,7 +70,7 @@ def test_speed_l_holds_until_speed_stop(control: rtde_control.RTDEControlInterfa
         start = receive.getActualTCPPose()
         assert control.speedL([0, 0, 0.02, 0, 0, 0], 0.5)
         # wall-clock: the compat client's own thread holds the command, on the wall clock
-        time.sleep(0.5)  # longer than urwire's 100 ms stream watchdog: the command is held
+        time.sleep(rtde_control.STREAM_TIMEOUT + 0.3)  # past the stream watchdog: still held
         assert control.speedStop()
         moved = receive.getActualTCPPose()[2] - start[2]
         assert moved > 0.002, moved

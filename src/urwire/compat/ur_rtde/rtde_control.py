@@ -123,6 +123,12 @@ JOINT_SPEED_MAX, JOINT_ACCEL_MAX = 3.14, 40.0
 TOOL_SPEED_MAX, TOOL_ACCEL_MAX = 3.0, 150.0
 BLEND_MAX = 2.0
 HOLD_INTERVAL = 0.04  # re-send a held streaming command after this long without one [s]
+# The script's limit while streaming. ur_rtde's streaming commands act until the next command
+# (no limit); this module's thread holds them, so the limit only stops the arm when the process
+# is gone or hung. 0.5 s, not urwire's 0.1: a thread of a busy Python process (GIL, shared
+# cores) can be late by more than 0.1 s, which would stop the arm under a caller who did
+# nothing wrong.
+STREAM_TIMEOUT = 0.5
 
 
 def _within(value: float, low: float, high: float, what: str) -> float:
@@ -213,6 +219,7 @@ class RTDEControlInterface:
             self.hostname,
             upload=bool(self.flags & Flags.FLAG_UPLOAD_SCRIPT),
             dashboard_port=29999 if check else None,
+            stream_timeout=STREAM_TIMEOUT,
         )
 
     def _connect(self) -> None:
@@ -278,7 +285,7 @@ class RTDEControlInterface:
 
     def _stream(self, what: str, call: Callable[[], None]) -> bool:
         """ur_rtde's speedJ/servoJ act until another command; urwire's script stops the arm
-        when the client is quiet for ``stream_timeout`` (100 ms). So the last streaming command
+        when the client is quiet for :data:`STREAM_TIMEOUT`. So the last streaming command
         is sent again while the caller is elsewhere; when this process dies, the watchdog
         still stops the arm."""
         with self._hold_lock:
