@@ -28,6 +28,8 @@ if TYPE_CHECKING:  # the simulator (and NumPy) load only where one is used
 T = TypeVar("T")
 
 _LISTEN_RE = re.compile(r"^listening: (\w+) ([\d.]+):(\d+)$")
+_ADDRESS_TAKEN = "Address already in use"  # how `urwire sim` reports a port bound by another
+_PICK_ATTEMPTS = 3  # addresses sim_process() picks before it gives up on a clash
 _counter = itertools.count(int(os.environ.get("URWIRE_TEST_ADDRESS_SEED", "0")) % 200)
 
 
@@ -78,7 +80,9 @@ def loopback_address(
     raise RuntimeError("no free 127.0.0.x address with the controller ports available")
 
 
-def loopback_block(n: int, ports: Sequence[int] = (30004, 29999, 30001, 30002, 30003)) -> list[str]:
+def loopback_block(
+    n: int, ports: Sequence[int] = (30004, 29999, 30001, 30002, 30003, 30020)
+) -> list[str]:
     """``n`` consecutive 127.0.0.x addresses (x from 10 to 249) whose controller ports are free.
 
     For fleets of simulators (``urwire sim --robots N``, ``Simulator.fleet``) that each serve
@@ -106,6 +110,9 @@ class SimProcess:
     ports: dict[str, int] = field(default_factory=dict)
     output: list[str] = field(default_factory=list)
     hosts: list[str] = field(default_factory=list)  # every robot's address (--robots)
+    _ready: threading.Event = field(
+        default_factory=threading.Event, init=False, repr=False, compare=False
+    )
 
     def wait_for_output(self, text: str, timeout: float = 10.0) -> list[str]:
         """The output lines that contain ``text``, once at least one has been printed.
@@ -148,10 +155,32 @@ def sim_process(
     """Run ``python -m urwire sim`` on a loopback address until it listens; stop it after.
 
     With ``robots > 1`` it serves a fleet on consecutive addresses from ``host`` (default: a
-    free block); ``SimProcess.hosts`` lists them.
+    free block); ``SimProcess.hosts`` lists them. An address picked here was free when checked,
+    but the child binds it a second or so later: if another process (a parallel test session)
+    took it meanwhile, the child is started again on a newly picked address, three times at
+    most. An address given as ``host`` is used as it is.
     """
-    if host is None:
-        host = loopback_address() if robots == 1 else loopback_block(robots)[0]
+    for attempt in range(1, _PICK_ATTEMPTS + 1):
+        address = host
+        if address is None:
+            address = loopback_address() if robots == 1 else loopback_block(robots)[0]
+        sim, reader = _launch(address, args, robots)
+        try:
+            retry = host is None and attempt < _PICK_ATTEMPTS
+            if _until_ready(sim, reader, startup_timeout, retry=retry):
+                break
+        except BaseException:
+            _end(sim, reader)
+            raise
+        _end(sim, reader)
+    try:
+        yield sim
+    finally:
+        _end(sim, reader)
+
+
+def _launch(host: str, args: Sequence[str], robots: int) -> tuple[SimProcess, threading.Thread]:
+    """Start ``urwire sim`` on ``host``; a thread collects its output into the result."""
     command = [sys.executable, "-m", "urwire", "sim", "--host", host, *args]
     if robots != 1:
         command += ["--robots", str(robots)]
@@ -159,7 +188,6 @@ def sim_process(
         command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, bufsize=1
     )
     sim = SimProcess(host, process)
-    ready = threading.Event()
 
     def read_output() -> None:
         assert process.stdout is not None
@@ -173,22 +201,33 @@ def sim_process(
                 if match.group(2) not in sim.hosts:
                     sim.hosts.append(match.group(2))
             if line.startswith("ready"):
-                ready.set()
+                sim._ready.set()
 
     reader = threading.Thread(target=read_output, daemon=True)
     reader.start()
-    try:
-        deadline = time.monotonic() + startup_timeout
-        while not ready.wait(0.05):
-            if process.poll() is not None or time.monotonic() > deadline:
-                raise TimeoutError(
-                    f"urwire sim on {host} did not become ready within {startup_timeout} s; "
-                    "output:\n" + "\n".join(sim.output)
-                )
-        yield sim
-    finally:
-        sim.stop()
-        reader.join(timeout=5)
+    return sim, reader
+
+
+def _until_ready(sim: SimProcess, reader: threading.Thread, timeout: float, *, retry: bool) -> bool:
+    """True once the child is ready; False if it could not bind and ``retry`` allows another."""
+    deadline = time.monotonic() + timeout
+    while not sim._ready.wait(0.05):
+        exited = sim.process.poll() is not None
+        if exited and retry:
+            reader.join(timeout=5)  # the child's output ends with it: all of it is read
+            if any(_ADDRESS_TAKEN in line for line in sim.output):
+                return False
+        if exited or time.monotonic() > deadline:
+            raise TimeoutError(
+                f"urwire sim on {sim.host} did not become ready within {timeout} s; "
+                "output:\n" + "\n".join(sim.output)
+            )
+    return True
+
+
+def _end(sim: SimProcess, reader: threading.Thread) -> None:
+    sim.stop()
+    reader.join(timeout=5)
 
 
 def power_up(

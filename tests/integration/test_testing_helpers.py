@@ -152,3 +152,25 @@ def test_xdist_workers_draw_addresses_from_separate_shares(
     assert not seen["gw0"] & seen["gw2"]
     monkeypatch.setenv("PYTEST_XDIST_WORKER", "gw0")
     assert len(loopback_block(100, ports=())) == 100  # larger than a share: the whole range
+
+
+def test_sim_process_starts_again_elsewhere_when_its_address_was_taken_meanwhile(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    import socket
+
+    from urwire import testing
+    from urwire.dashboard import DashboardClient
+
+    taken = loopback_address()
+    picks = iter([taken])  # the first pick, then the real ones
+    monkeypatch.setattr(testing, "loopback_address", lambda: next(picks, "") or loopback_address())
+    # Another process binds the picked address after the check, before the child does.
+    with socket.create_server((taken, 30004)):
+        with testing.sim_process() as sim:
+            assert sim.host != taken
+            with DashboardClient(sim.host, timeout=5) as dashboard:
+                assert dashboard.robot_model() == "UR5"
+        clash = pytest.raises(TimeoutError, match="Address already in use")
+        with clash, testing.sim_process(taken):  # an address the caller chose is not replaced
+            pass
