@@ -355,15 +355,16 @@ def test_reconnects_after_the_server_closed_an_idle_connection(
     assert server.received.count("power on") == 1
 
 
+def _closing_as_power_on_arrives(line: str, number: int) -> Reply:
+    if line == "robotmode" and number == 1:
+        return ["Robotmode: IDLE", CLOSE_UNREAD]
+    return {"power on": "Powering on"}.get(line, "?")
+
+
 def test_a_command_the_server_reset_unread_is_sent_again_on_a_new_connection(
     serve: Callable[..., ScriptedServer],
 ) -> None:
-    def handler(line: str, number: int) -> Reply:
-        if line == "robotmode" and number == 1:
-            return ["Robotmode: IDLE", CLOSE_UNREAD]
-        return {"power on": "Powering on"}.get(line, "?")
-
-    server = serve(handler)
+    server = serve(_closing_as_power_on_arrives)
     with DashboardClient("127.0.0.1", server.port, timeout=2) as dashboard:
         assert dashboard.robot_mode() is RobotMode.IDLE
         dashboard.power_on()  # sent on the connection the server was closing: reset, unread
@@ -535,12 +536,7 @@ def run(coroutine_factory: Callable[[], object]) -> None:
 def test_async_a_command_the_server_reset_unread_is_sent_again(
     serve: Callable[..., ScriptedServer],
 ) -> None:
-    def handler(line: str, number: int) -> Reply:
-        if line == "robotmode" and number == 1:
-            return ["Robotmode: IDLE", CLOSE_UNREAD]
-        return {"power on": "Powering on"}.get(line, "?")
-
-    server = serve(handler)
+    server = serve(_closing_as_power_on_arrives)
 
     async def scenario() -> None:
         async with AsyncDashboardClient("127.0.0.1", server.port, timeout=2) as dashboard:
