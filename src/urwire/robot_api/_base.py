@@ -12,7 +12,7 @@ from urwire import errors
 from urwire.enums import OperationalMode, ProgramState, RobotMode, SafetyMode
 from urwire.procedure import Clock, Sleep, polling
 from urwire.robot_api import protocol as proto
-from urwire.twin import Declared
+from urwire.twin import Declared, Preset, presets
 
 T = TypeVar("T")
 P = ParamSpec("P")
@@ -21,6 +21,14 @@ Procedure = Generator[proto.Call[Any] | Sleep | Clock, Any, T]
 DEFAULT_TIMEOUT = 10.0
 POLL_INTERVAL = 0.05  # seconds between the state polls of wait=True
 DEFAULT_WAIT = 30.0  # seconds wait=True waits when the caller gives no timeout
+
+# The program state each program action leads to (what wait=True waits for).
+_REACHES = {
+    proto.ProgramAction.PLAY: ProgramState.PLAYING,
+    proto.ProgramAction.PAUSE: ProgramState.PAUSED,
+    proto.ProgramAction.RESUME: ProgramState.PLAYING,
+    proto.ProgramAction.STOP: ProgramState.STOPPED,
+}
 
 
 class RobotAPIBase:
@@ -99,6 +107,46 @@ def declared(declaration: Callable[Concatenate[Any, P], Any]) -> Declared[P, Any
     return Declared(declaration)
 
 
+# Robot state actions: what wait=True waits for after each, and the docstring of its method.
+_SETTLED: dict[proto.RobotStateAction, proto.Wait[Any]] = {
+    proto.RobotStateAction.POWER_ON: proto.wait_robot_mode(RobotMode.IDLE, RobotMode.RUNNING),
+    proto.RobotStateAction.POWER_OFF: proto.wait_robot_mode(RobotMode.POWER_OFF),
+    proto.RobotStateAction.BRAKE_RELEASE: proto.wait_robot_mode(RobotMode.RUNNING),
+    proto.RobotStateAction.RESTART_SAFETY: proto.wait_robot_mode(RobotMode.POWER_OFF),
+    proto.RobotStateAction.UNLOCK_PROTECTIVE_STOP: proto.wait_safety_normal(),
+}
+_CHANGES = {
+    proto.RobotStateAction.POWER_ON: (
+        "Power the arm on (brakes stay engaged); ``wait``: until the robot mode is IDLE."
+    ),
+    proto.RobotStateAction.POWER_OFF: (
+        "Power the arm off; ``wait``: until the robot mode is POWER_OFF."
+    ),
+    proto.RobotStateAction.BRAKE_RELEASE: (
+        "Release the brakes (the arm may move slightly); ``wait``: until RUNNING."
+    ),
+    proto.RobotStateAction.RESTART_SAFETY: (
+        "Restart the safety system; ``wait``: until the robot mode is POWER_OFF."
+    ),
+    proto.RobotStateAction.UNLOCK_PROTECTIVE_STOP: (
+        "Unlock a protective stop; ``wait``: until the safety mode is NORMAL."
+    ),
+}
+
+
+def _change(
+    self: RobotAPIMethods,
+    action: proto.RobotStateAction,
+    *,
+    wait: bool = False,
+    timeout: float | None = None,
+) -> Procedure[None]:
+    return self._acting(proto.robot_state(action), _SETTLED[action] if wait else None, timeout)
+
+
+_changing = presets(_change, _CHANGES)
+
+
 class RobotAPIMethods(RobotAPIBase):
     """The operations of both Robot API clients (blocking, and awaited on the asyncio one).
 
@@ -136,42 +184,11 @@ class RobotAPIMethods(RobotAPIBase):
 
     # -- robot state -------------------------------------------------------------------------
 
-    @declared
-    def power_on(self, *, wait: bool = False, timeout: float | None = None) -> Procedure[None]:
-        """Power the arm on (brakes stay engaged); ``wait``: until the robot mode is IDLE."""
-        target = proto.wait_robot_mode(RobotMode.IDLE, RobotMode.RUNNING) if wait else None
-        return self._acting(proto.robot_state(proto.RobotStateAction.POWER_ON), target, timeout)
-
-    @declared
-    def power_off(self, *, wait: bool = False, timeout: float | None = None) -> Procedure[None]:
-        """Power the arm off; ``wait``: until the robot mode is POWER_OFF."""
-        target = proto.wait_robot_mode(RobotMode.POWER_OFF) if wait else None
-        return self._acting(proto.robot_state(proto.RobotStateAction.POWER_OFF), target, timeout)
-
-    @declared
-    def brake_release(self, *, wait: bool = False, timeout: float | None = None) -> Procedure[None]:
-        """Release the brakes (the arm may move slightly); ``wait``: until RUNNING."""
-        target = proto.wait_robot_mode(RobotMode.RUNNING) if wait else None
-        action = proto.robot_state(proto.RobotStateAction.BRAKE_RELEASE)
-        return self._acting(action, target, timeout)
-
-    @declared
-    def restart_safety(
-        self, *, wait: bool = False, timeout: float | None = None
-    ) -> Procedure[None]:
-        """Restart the safety system; ``wait``: until the robot mode is POWER_OFF."""
-        target = proto.wait_robot_mode(RobotMode.POWER_OFF) if wait else None
-        action = proto.robot_state(proto.RobotStateAction.RESTART_SAFETY)
-        return self._acting(action, target, timeout)
-
-    @declared
-    def unlock_protective_stop(
-        self, *, wait: bool = False, timeout: float | None = None
-    ) -> Procedure[None]:
-        """Unlock a protective stop; ``wait``: until the safety mode is NORMAL."""
-        target = proto.wait_safety_normal() if wait else None
-        unlock = proto.robot_state(proto.RobotStateAction.UNLOCK_PROTECTIVE_STOP)
-        return self._acting(unlock, target, timeout)
+    power_on = _changing(proto.RobotStateAction.POWER_ON)
+    power_off = _changing(proto.RobotStateAction.POWER_OFF)
+    brake_release = _changing(proto.RobotStateAction.BRAKE_RELEASE)
+    restart_safety = _changing(proto.RobotStateAction.RESTART_SAFETY)
+    unlock_protective_stop = _changing(proto.RobotStateAction.UNLOCK_PROTECTIVE_STOP)
 
     @declared
     def robot_mode(self) -> proto.Call[RobotMode | str]:
@@ -205,30 +222,21 @@ class RobotAPIMethods(RobotAPIBase):
         return proto.get_program_state()
 
     def _program(
-        self, action: proto.ProgramAction, state: ProgramState, wait: bool, timeout: float | None
+        self, action: proto.ProgramAction, *, wait: bool = False, timeout: float | None = None
     ) -> Procedure[None]:
-        target = proto.wait_program_state(state) if wait else None
+        target = proto.wait_program_state(_REACHES[action]) if wait else None
         return self._acting(proto.program_action(action), target, timeout)
 
-    @declared
-    def play(self, *, wait: bool = False, timeout: float | None = None) -> Procedure[None]:
-        """Play the loaded program; ``wait``: until PLAYING."""
-        return self._program(proto.ProgramAction.PLAY, ProgramState.PLAYING, wait, timeout)
-
-    @declared
-    def pause(self, *, wait: bool = False, timeout: float | None = None) -> Procedure[None]:
-        """Pause the program; ``wait``: until PAUSED."""
-        return self._program(proto.ProgramAction.PAUSE, ProgramState.PAUSED, wait, timeout)
-
-    @declared
-    def resume(self, *, wait: bool = False, timeout: float | None = None) -> Procedure[None]:
-        """Resume a paused program; ``wait``: until PLAYING."""
-        return self._program(proto.ProgramAction.RESUME, ProgramState.PLAYING, wait, timeout)
-
-    @declared
-    def stop(self, *, wait: bool = False, timeout: float | None = None) -> Procedure[None]:
-        """Stop the program; ``wait``: until STOPPED."""
-        return self._program(proto.ProgramAction.STOP, ProgramState.STOPPED, wait, timeout)
+    play = Preset(
+        _program, proto.ProgramAction.PLAY, "Play the loaded program; ``wait``: until PLAYING."
+    )
+    pause = Preset(
+        _program, proto.ProgramAction.PAUSE, "Pause the program; ``wait``: until PAUSED."
+    )
+    resume = Preset(
+        _program, proto.ProgramAction.RESUME, "Resume a paused program; ``wait``: until PLAYING."
+    )
+    stop = Preset(_program, proto.ProgramAction.STOP, "Stop the program; ``wait``: until STOPPED.")
 
     # -- modes -------------------------------------------------------------------------------
 
