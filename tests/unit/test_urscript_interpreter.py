@@ -438,7 +438,7 @@ def test_recursion_within_the_limit() -> None:
         ("x = 5 % 0", 2, 7, "modulo by zero"),
         ('if "yes":\nend', 2, 6, "must be a boolean"),
         ("x = [1, 2] + [1]", 2, 7, "same length"),
-        ("x = 3\ny = x[0]", 3, 7, "cannot be indexed"),
+        ("x = 3\ny = x[0]", 3, 7, "an int cannot be indexed"),
         ("x = p[0, 0, 0, 0, 0, 0]\ny = x.w", 3, 7, "no member 'w'"),
         ("x = p[0, 0, 0, 0, 0, [1]]", 2, 7, "numbers"),
         ('fail("broken")', 2, 3, "fail: broken"),

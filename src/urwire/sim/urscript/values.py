@@ -94,6 +94,12 @@ class ThreadHandle:
 # --- type names for messages -----------------------------------------------------------------
 
 
+def a_type_name(value: object) -> str:
+    """``type_name`` with its article, for error texts: "an int", "a pose"."""
+    name = type_name(value)
+    return f"{'an' if name[0] in 'aeiou' else 'a'} {name}"
+
+
 def type_name(value: object) -> str:
     """The URScript name of a value's type, for error texts."""
     if value is None:
@@ -306,7 +312,7 @@ def _position(index: Any, size: int) -> int:
 def _sequence(value: Any) -> list[Any] | tuple[Any, ...]:
     if isinstance(value, (list, tuple)) and not isinstance(value, str):
         return value
-    raise ValueFault(f"a {type_name(value)} cannot be indexed")
+    raise ValueFault(f"{a_type_name(value)} cannot be indexed")
 
 
 def get_item(container: Any, index: Any) -> Any:
@@ -339,7 +345,7 @@ def get_member(container: Any, name: str) -> Any:
         if name not in container:
             raise ValueFault(f"the struct has no member {name!r}")
         return container[name]
-    raise ValueFault(f"a {type_name(container)} has no members")
+    raise ValueFault(f"{a_type_name(container)} has no members")
 
 
 def set_member(container: Any, name: str, value: Any) -> Any:
@@ -357,7 +363,7 @@ def set_member(container: Any, name: str, value: Any) -> Any:
         changed = dict(container)
         changed[name] = value
         return changed
-    raise ValueFault(f"a {type_name(container)} has no members")
+    raise ValueFault(f"{a_type_name(container)} has no members")
 
 
 def make_pose(values: Iterable[Any]) -> Pose:
