@@ -269,6 +269,24 @@ def test_watchdog_stops_a_stalled_stream_and_the_next_call_says_so(
     assert _close(sim.robot.q, HOME, 1e-3)
 
 
+@VIRTUAL
+def test_cycles_report_a_trip_during_a_long_loop_body(
+    sim: Simulator, control: ControlClient
+) -> None:
+    control.move_j(HOME)
+    # A trip further into the backlog than one read of the socket reaches (the asyncio twin
+    # of this test shows why): the first tick after the body takes the newest package.
+    control.set_watchdog(stream_timeout=9.5, idle_timeout=60.0)
+    with pytest.raises(urwire.WatchdogError, match=r"sent nothing for longer than 9\.5 s"):
+        for tick in control.cycles(500, limit=100):
+            assert tick.index <= 20, "the tick after the trip was not the one that raised"
+            control.speed_j([0.3, 0, 0, 0, 0, 0], 2.0)
+            if tick.index == 20:
+                sim.advance(10.0)  # a long body: the client is quiet meanwhile
+    assert sim.robot.qd[0] == 0.0
+    control.move_j(HOME)  # reported once; then the client works again
+
+
 def test_idle_keepalive_lets_an_asynchronous_move_finish(
     sim: Simulator, control: ControlClient
 ) -> None:

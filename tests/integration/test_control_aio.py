@@ -210,3 +210,58 @@ def test_async_watchdog_setting_safety_limits_and_adopting_a_running_script(
             assert _close(sim.robot.q, moved, 1e-3)
 
     asyncio.run(asyncio.wait_for(main(), 60))
+
+
+@VIRTUAL
+def test_async_watchdog_trip_while_the_loop_was_blocked_is_the_next_calls_error(
+    sim: Simulator,
+) -> None:
+    """The blocking client's behaviour: the first call after a trip raises its error, once."""
+    drive = Driver(sim)
+
+    async def main() -> None:
+        power_up(sim)
+        async with drive.connected(_control(sim)) as control:
+            await drive(control.move_j(HOME))
+            async for _ in drive.each(control.cycles(500, limit=50)):
+                await control.speed_j([0.3, 0, 0, 0, 0, 0], 2.0)
+            # Robot time passes while the event loop is blocked (a synchronous call in it):
+            # the reader task cannot take the packages that show the trip until a call waits.
+            sim.advance(2 * STREAM_TIMEOUT)
+            blocked_until = sim.time
+            assert sim.robot.qd[0] == 0.0
+            with pytest.raises(urwire.WatchdogError) as caught:
+                await drive(control.move_j(HOME))
+            assert str(caught.value) == (
+                "the control script's watchdog stopped the arm: the client sent nothing for "
+                f"longer than {STREAM_TIMEOUT:g} s while streaming or 60 s otherwise"
+            )
+            assert control.state.timestamp >= blocked_until  # it took what queued up
+            await drive(control.move_j(HOME))  # reported once; then the client works again
+            assert _close(sim.robot.q, HOME, 1e-3)
+
+    asyncio.run(asyncio.wait_for(main(), 60))
+
+
+@VIRTUAL
+def test_async_cycles_report_a_trip_while_the_body_blocked_the_loop(sim: Simulator) -> None:
+    """A loop body that blocks the event loop: the next tick raises, as the blocking client's."""
+    drive = Driver(sim)
+
+    async def main() -> None:
+        power_up(sim)
+        async with drive.connected(_control(sim)) as control:
+            await drive(control.move_j(HOME))
+            # A watchdog that trips later than one socket read of packages reaches: the tick
+            # after the block must not be one of the stale packages read first.
+            await drive(control.set_watchdog(stream_timeout=9.5, idle_timeout=60.0))
+            with pytest.raises(urwire.WatchdogError, match=r"sent nothing for longer than 9\.5 s"):
+                async for tick in drive.each(control.cycles(500, limit=100)):
+                    assert tick.index <= 20, "the tick after the trip was not the one that raised"
+                    await control.speed_j([0.3, 0, 0, 0, 0, 0], 2.0)
+                    if tick.index == 20:
+                        sim.advance(10.0)  # the body blocks the loop meanwhile
+            assert sim.robot.qd[0] == 0.0
+            await drive(control.move_j(HOME))  # reported once; then the client works again
+
+    asyncio.run(asyncio.wait_for(main(), 60))

@@ -42,6 +42,7 @@ from urwire.control.session import (
     Open,
     Pause,
     Procedure,
+    Refresh,
     Request,
     Sleep,
 )
@@ -58,6 +59,8 @@ __all__ = ["AsyncControlClient", "AsyncMove"]
 logger = logging.getLogger("urwire.control")
 
 T = TypeVar("T")
+
+CATCH_UP_PASSES = 1000  # event-loop passes a catch-up takes at most (each reads 256 KiB or so)
 
 
 class AsyncMove:
@@ -206,17 +209,22 @@ class AsyncControlClient(ControlMethods, Awaiting, AsyncConnectOnEnter):
         """
         pacer = CyclePacer(self.frequency, frequency)
         core = self._core
+        yielded_at = 0.0
+        slow = pacer.backlog_after
         while limit is None or pacer.index < limit:
-            while True:
+            package = None
+            if pacer.last is not None and time.monotonic() - yielded_at >= slow:
+                # The body (or another task) may have blocked the loop: the newest package.
+                await self._catch_up()
+                package = core.package
+            while package is None or not pacer.due(package):
                 await self._next_update(self.timeout)
                 package = core.package
-                assert package is not None
-                if pacer.due(package):
-                    break
             tick = pacer.tick(package)
             error = core.watchdog_error() or core.problem()
             if error is not None:
                 await self._drive(self._raising_explained(error))
+            yielded_at = time.monotonic()
             yield tick
 
     async def step_time(self) -> float:
@@ -285,6 +293,10 @@ class AsyncControlClient(ControlMethods, Awaiting, AsyncConnectOnEnter):
                 self._core.absorb(await self._rtde_client().receive(request.timeout))
             else:
                 await self._next_update(request.timeout)
+        elif isinstance(request, Refresh):
+            if request.packages:
+                await self._catch_up()
+            # The listener task takes the robot messages; a wait for a reason gives it time.
         elif isinstance(request, (Sleep, Pause)):  # the reader task keeps reading
             await asyncio.sleep(request.seconds)
         elif isinstance(request, Open):
@@ -297,8 +309,28 @@ class AsyncControlClient(ControlMethods, Awaiting, AsyncConnectOnEnter):
                 timeout=math.inf, kind=(KeyMessage, RuntimeExceptionMessage, ErrorCodeMessage)
             )
             self._listener = asyncio.ensure_future(self._listen(stream))
-        # Refresh: the reader and listener tasks take everything as it comes.
         return None
+
+    async def _catch_up(self) -> None:
+        """Take every package that arrived, as the blocking client reads all of them first.
+
+        The reader task takes packages only as the event loop reads them, and a loop that was
+        blocked (a synchronous call in it) has not read what queued up meanwhile: the package
+        that shows a watchdog trip, say. Each pass lets the loop read the socket once; what it
+        read is queued before the reader task can wake, so the first pass that queues nothing
+        has taken everything.
+        """
+        rtde = self._rtde_client()
+        core = self._core
+        for _ in range(CATCH_UP_PASSES):
+            await asyncio.sleep(0)
+            try:
+                packages = await rtde.receive_many(timeout=0.0)
+            except errors.TimeoutError:
+                return
+            for package in packages:
+                core.absorb(package)
+            self._update.set()
 
     async def _open(self, request: Open) -> None:
         if request.target == "rtde":

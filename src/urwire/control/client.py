@@ -178,7 +178,7 @@ class ControlClient(ControlMethods, Blocking, ConnectOnEnter):
         rtde = self._rtde_client()
         core = self._core
         yielded_at = 0.0
-        slow = 0.8 / self.frequency  # a body this long may have let the next package queue up
+        slow = pacer.backlog_after
         while limit is None or pacer.index < limit:
             with self._lock:
                 if pacer.last is None or time.monotonic() - yielded_at >= slow:

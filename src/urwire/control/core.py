@@ -450,6 +450,9 @@ class CyclePacer:
 
     def __init__(self, controller_frequency: float, frequency: float) -> None:
         self.period = packages_per_cycle(controller_frequency, frequency) / controller_frequency
+        # A loop body this long [s] may have let the next package queue up: the next tick is
+        # then the newest package, taken with everything that arrived (not one by one).
+        self.backlog_after = 0.8 / controller_frequency
         self.index = 0
         self.overruns = 0
         self.last: float | None = None

@@ -76,9 +76,11 @@ class NextPackage:
 
 @dataclass(frozen=True)
 class Refresh:
-    """Take what arrived (asyncio's reader and listener tasks already do): the RTDE packages,
-    the newest being the state (``packages=False``: not them), and the robot messages (the
-    blocking client looks at most every 20 ms, unless ``force``)."""
+    """Take what arrived before deciding: the RTDE packages, the newest being the state
+    (``packages=False``: not them), and the robot messages (the blocking client looks at most
+    every 20 ms, unless ``force``; asyncio's listener task takes them as they come). Asyncio's
+    reader task takes packages only as its event loop reads them: a loop that was blocked has
+    not yet read what queued up meanwhile, so this lets it read and takes all of it."""
 
     packages: bool = True
     force: bool = False
