@@ -6,6 +6,7 @@ import asyncio
 import contextlib
 import socket
 import threading
+import time
 from collections.abc import Callable, Iterator, Sequence
 
 import pytest
@@ -52,6 +53,11 @@ class ScriptedServer:
         """Send an unsolicited line on the newest connection."""
         assert self._current is not None
         self._current.sendall(f"{line}\n".encode())
+
+    def hang_up(self) -> None:
+        """Close the newest connection from this side (its serving thread ends)."""
+        assert self._current is not None
+        self._current.shutdown(socket.SHUT_RDWR)
 
     def stop(self) -> None:
         self._stop.set()
@@ -540,6 +546,29 @@ def test_async_wrong_greeting(serve: Callable[..., ScriptedServer]) -> None:
         assert not dashboard.connected
 
     run(scenario)
+
+
+def test_async_reconnects_after_a_close_that_came_while_the_loop_was_blocked(
+    serve: Callable[..., ScriptedServer],
+) -> None:
+    server = serve(table({"robotmode": "Robotmode: IDLE", "power on": "Powering on"}))
+
+    async def scenario() -> None:
+        async with AsyncDashboardClient("127.0.0.1", server.port, timeout=2) as dashboard:
+            assert await dashboard.robot_mode() is RobotMode.IDLE
+            server.push("a stray line")
+            server.hang_up()
+            # Blocking the event loop: the line and the close wait in the socket, the close
+            # behind the line, as the blocking client finds them.
+            assert server.closed.wait(5)
+            time.sleep(0.05)  # loopback has delivered the close by now
+            await dashboard.power_on()  # nothing was sent on the dead connection: reconnect
+            assert await dashboard.robot_mode() is RobotMode.IDLE
+            assert [d.line for d in dashboard.discarded] == ["a stray line"]
+
+    run(scenario)
+    assert server.connections == 2
+    assert server.received.count("power on") == 1
 
 
 def test_async_late_reply_and_reconnect(serve: Callable[..., ScriptedServer]) -> None:

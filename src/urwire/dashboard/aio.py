@@ -11,6 +11,7 @@ lock.
 from __future__ import annotations
 
 import asyncio
+import select
 import time
 from typing import Any, TypeVar
 
@@ -23,6 +24,8 @@ from urwire.dashboard.tracker import PendingReply
 from urwire.twin import Awaiting
 
 T = TypeVar("T")
+
+DRAIN_PASSES = 100  # event-loop passes a drain takes at most (each reads what the socket holds)
 
 
 class _LineProtocol(asyncio.Protocol):
@@ -116,11 +119,7 @@ class AsyncDashboardClient(DashboardBase, DashboardCommands, Awaiting, AsyncConn
         if isinstance(request, session.Exchange):
             return await self._exchange(request)
         if isinstance(request, session.Drain):
-            # Let the loop deliver what has already arrived: the read callbacks of the next loop
-            # iteration run after this task resumes, so yield twice.
-            await asyncio.sleep(0)
-            await asyncio.sleep(0)
-            return self._transport is not None and not self._transport.is_closing()
+            return await self._drain()
         if isinstance(request, session.Clock):
             return time.monotonic()
         if isinstance(request, session.Open):
@@ -130,6 +129,24 @@ class AsyncDashboardClient(DashboardBase, DashboardCommands, Awaiting, AsyncConn
             self._drop()
             return None
         raise AssertionError(f"unknown request {request!r}")  # pragma: no cover
+
+    async def _drain(self) -> bool:
+        """Let the loop deliver everything already received, as the blocking client reads until
+        nothing is left: after a blocked loop, a close can wait in the socket behind a line.
+
+        A pass lets the loop read once (its read callbacks run after this task resumes, so each
+        pass yields twice); passes go on while the socket holds more. False once the connection
+        is unusable.
+        """
+        for passes in range(DRAIN_PASSES):
+            transport = self._transport
+            if transport is None or transport.is_closing():
+                return False
+            if passes and not _holds_data(transport):
+                return True
+            await asyncio.sleep(0)
+            await asyncio.sleep(0)
+        return self._transport is not None and not self._transport.is_closing()
 
     async def _open(self) -> None:
         protocol = _LineProtocol(self)
@@ -205,3 +222,14 @@ class AsyncDashboardClient(DashboardBase, DashboardCommands, Awaiting, AsyncConn
         for future in waiters.values():
             if not future.done():
                 future.set_result(outcome)
+
+
+def _holds_data(transport: asyncio.Transport) -> bool:
+    """Whether the transport's socket has received bytes the loop has not read yet."""
+    sock = transport.get_extra_info("socket")
+    if sock is None:
+        return False
+    try:
+        return bool(select.select([sock], [], [], 0)[0])
+    except (OSError, ValueError):  # a descriptor beyond select()'s range: one pass, as before
+        return False
