@@ -561,7 +561,7 @@ def test_async_reconnects_after_a_close_that_came_while_the_loop_was_blocked(
             # Blocking the event loop: the line and the close wait in the socket, the close
             # behind the line, as the blocking client finds them.
             assert server.closed.wait(5)
-            time.sleep(0.05)  # loopback has delivered the close by now
+            time.sleep(0.05)  # wall-clock: a socket server, no simulator; the close arrives
             await dashboard.power_on()  # nothing was sent on the dead connection: reconnect
             assert await dashboard.robot_mode() is RobotMode.IDLE
             assert [d.line for d in dashboard.discarded] == ["a stray line"]
