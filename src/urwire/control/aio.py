@@ -317,12 +317,15 @@ class AsyncControlClient(ControlMethods, Awaiting, AsyncConnectOnEnter):
         The reader task takes packages only as the event loop reads them, and a loop that was
         blocked (a synchronous call in it) has not read what queued up meanwhile: the package
         that shows a watchdog trip, say. Each pass lets the loop read the socket once; what it
-        read is queued before the reader task can wake, so the first pass that queues nothing
-        has taken everything.
+        read is queued before the reader task can wake. A pass that brings no more than the
+        stream sent while it ran (a slow pass under load may bring one or two) has reached the
+        live stream: the backlog is taken, and waiting for an empty pass could stall a stream.
         """
         rtde = self._rtde_client()
         core = self._core
+        rate = self.frequency
         for _ in range(CATCH_UP_PASSES):
+            started = time.monotonic()
             await asyncio.sleep(0)
             try:
                 packages = await rtde.receive_many(timeout=0.0)
@@ -331,6 +334,8 @@ class AsyncControlClient(ControlMethods, Awaiting, AsyncConnectOnEnter):
             for package in packages:
                 core.absorb(package)
             self._update.set()
+            if len(packages) <= 1 + (time.monotonic() - started) * rate:
+                return
 
     async def _open(self, request: Open) -> None:
         if request.target == "rtde":
