@@ -501,11 +501,9 @@ class Compiler(ExpressionCompiler):
                         raise too_long()
                     result = body(loc)
                     if result is not None:
-                        if result is BREAK:
-                            return None
                         if result is CONTINUE:
                             continue
-                        return result
+                        return None if result is BREAK else result
 
             return Compiled(run_while, False)
         test_g, body_g = generator_of(test_c), generator_of(body_c)
@@ -520,11 +518,9 @@ class Compiler(ExpressionCompiler):
                     raise too_long()
                 result = yield from body_g(loc)
                 if result is not None:
-                    if result is BREAK:
-                        return None
                     if result is CONTINUE:
                         continue
-                    return result
+                    return None if result is BREAK else result
 
         return Compiled(run_gen_while, True)
 
