@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import select
 import socket
 from collections.abc import Callable
 from typing import Protocol, TypeVar, cast
@@ -24,6 +25,7 @@ __all__ = [
     "ConnectOnEnter",
     "StreamHolder",
     "StreamOwner",
+    "has_data",
     "open_socket",
     "open_transport",
 ]
@@ -45,6 +47,19 @@ def _connect_error(
     return errors.ConnectionLostError(
         f"cannot connect to {interface} at {host}:{port}: {exc.strerror or exc}"
     )
+
+
+def has_data(sock: socket.socket) -> bool:
+    """Whether ``sock`` has received bytes (or its peer's close) not read yet, without waiting.
+
+    ``poll`` where the platform has it: ``select`` refuses descriptors numbered 1024 and up, which
+    a process with many files or connections open hands out.
+    """
+    if hasattr(select, "poll"):
+        poller = select.poll()
+        poller.register(sock, select.POLLIN)
+        return bool(poller.poll(0))
+    return bool(select.select([sock], [], [], 0)[0])
 
 
 def open_socket(host: str, port: int, *, timeout: float, interface: str) -> socket.socket:

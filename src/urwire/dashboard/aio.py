@@ -11,12 +11,11 @@ lock.
 from __future__ import annotations
 
 import asyncio
-import select
 import time
 from typing import Any, TypeVar
 
 from urwire import errors
-from urwire.connection import AsyncConnectOnEnter, open_transport
+from urwire.connection import AsyncConnectOnEnter, has_data, open_transport
 from urwire.dashboard import session
 from urwire.dashboard._methods import DashboardCommands
 from urwire.dashboard.session import TIMED_OUT, DashboardBase, Dropped
@@ -234,6 +233,6 @@ def _holds_data(transport: asyncio.Transport) -> bool:
     if sock is None:
         return False
     try:
-        return bool(select.select([sock], [], [], 0)[0])
-    except (OSError, ValueError):  # a descriptor beyond select()'s range: one pass, as before
+        return has_data(sock)
+    except OSError:
         return False

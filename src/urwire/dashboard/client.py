@@ -9,14 +9,13 @@ whose procedures :meth:`DashboardClient._run` performs. The command methods come
 from __future__ import annotations
 
 import contextlib
-import select
 import socket
 import threading
 import time
 from typing import Any, TypeVar
 
 from urwire import errors
-from urwire.connection import ConnectOnEnter, open_socket
+from urwire.connection import ConnectOnEnter, has_data, open_socket
 from urwire.dashboard import session
 from urwire.dashboard._methods import DashboardCommands
 from urwire.dashboard.session import TIMED_OUT, DashboardBase, Dropped
@@ -128,12 +127,12 @@ class DashboardClient(DashboardBase, DashboardCommands, Blocking, ConnectOnEnter
         if sock is None:
             return False
         try:
-            while select.select([sock], [], [], 0)[0]:
+            while has_data(sock):
                 data = sock.recv(_RECV_SIZE)
                 if not data:
                     return False
                 self._session.receive_data(data)
-        except (OSError, ValueError, errors.RemoteProtocolError):
+        except (OSError, errors.RemoteProtocolError):
             return False
         return True
 

@@ -3,14 +3,13 @@
 from __future__ import annotations
 
 import contextlib
-import select
 import socket
 import time
 from collections.abc import Iterable, Iterator, Mapping
 from typing import Any, TypeVar
 
 from urwire import errors
-from urwire.connection import ConnectOnEnter, open_socket
+from urwire.connection import ConnectOnEnter, has_data, open_socket
 from urwire.rtde import session
 from urwire.rtde.packets import MessageLevel
 from urwire.rtde.recipe import DataPackage, InputRecipe, OutputRecipe
@@ -364,8 +363,7 @@ class RTDEClient(RTDEBase, ConnectOnEnter):
         try:
             session.absorb_buffered()
             while self._sock is not None:
-                readable, _, _ = select.select([self._sock], [], [], 0)
-                if not readable:
+                if not has_data(self._sock):
                     return
                 try:
                     data = self._sock.recv(_RECV_SIZE)
