@@ -28,6 +28,7 @@ __all__ = [
     "has_data",
     "open_socket",
     "open_transport",
+    "read_pending",
 ]
 
 _P = TypeVar("_P", bound=asyncio.BaseProtocol)
@@ -60,6 +61,42 @@ def has_data(sock: socket.socket) -> bool:
         poller.register(sock, select.POLLIN)
         return bool(poller.poll(0))
     return bool(select.select([sock], [], [], 0)[0])
+
+
+READ_PENDING_PASSES = (
+    1000  # event-loop passes read_pending takes at most (each reads 256 KiB or so)
+)
+
+
+def transport_has_data(transport: asyncio.BaseTransport) -> bool:
+    """Whether the transport's socket has received bytes the event loop has not read yet."""
+    sock = transport.get_extra_info("socket")
+    if sock is None:
+        return False
+    try:
+        return has_data(sock)
+    except (OSError, ValueError):  # closed meanwhile
+        return False
+
+
+async def read_pending(transport: asyncio.Transport, passes: int = READ_PENDING_PASSES) -> bool:
+    """Let the event loop read what ``transport``'s socket holds already, as a blocking client
+    reads everything available: after the loop was blocked (a synchronous call in it), the bytes
+    that queued up meanwhile have not reached the protocol yet.
+
+    Each pass lets the loop read the socket once (its read callbacks run after this task resumes,
+    so a pass yields twice); passes go on while the socket holds more, at most ``passes``. Nothing
+    waiting costs one poll and no yield. Stops early when reading is paused (the client's flow
+    control). False once the transport is closing.
+    """
+    for _ in range(passes):
+        if transport.is_closing():
+            return False
+        if not transport.is_reading() or not transport_has_data(transport):
+            return True
+        await asyncio.sleep(0)
+        await asyncio.sleep(0)
+    return not transport.is_closing()
 
 
 def open_socket(host: str, port: int, *, timeout: float, interface: str) -> socket.socket:

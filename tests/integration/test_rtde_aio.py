@@ -185,6 +185,23 @@ async def test_receive_latest_counts_skipped_packages(sim: Simulator) -> None:
 
 @VIRTUAL
 @run_async
+async def test_receive_latest_after_a_blocked_loop_is_the_newest_package(sim: Simulator) -> None:
+    async with connect(sim) as rtde:
+        await rtde.setup_outputs(["timestamp"])
+        await rtde.start()
+        sim.step(1)
+        previous = await rtde.receive()
+        sim.advance(2.0)  # synchronous: the event loop reads nothing meanwhile
+        latest = await rtde.receive_latest()
+        assert latest.timestamp == pytest.approx(sim.time, abs=1e-9)  # what the robot sent last
+        assert rtde.skipped == round((latest.timestamp - previous.timestamp) / PERIOD) - 1
+        sim.step(1)
+        following = await rtde.receive()
+        assert following.timestamp - latest.timestamp == pytest.approx(PERIOD, abs=1e-9)
+
+
+@VIRTUAL
+@run_async
 async def test_pause_stops_the_stream(sim: Simulator) -> None:
     async with connect(sim) as rtde:
         await rtde.setup_outputs(["timestamp"])

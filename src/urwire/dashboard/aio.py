@@ -15,7 +15,7 @@ import time
 from typing import Any, TypeVar
 
 from urwire import errors
-from urwire.connection import AsyncConnectOnEnter, has_data, open_transport
+from urwire.connection import AsyncConnectOnEnter, open_transport, read_pending
 from urwire.dashboard import session
 from urwire.dashboard._methods import DashboardCommands
 from urwire.dashboard.session import TIMED_OUT, DashboardBase, Dropped
@@ -133,19 +133,11 @@ class AsyncDashboardClient(DashboardBase, DashboardCommands, Awaiting, AsyncConn
     async def _drain(self) -> bool:
         """Let the loop deliver everything already received, as the blocking client reads until
         nothing is left: after a blocked loop, a close can wait in the socket behind a line.
-
-        A pass lets the loop read once (its read callbacks run after this task resumes, so each
-        pass yields twice); passes go on while the socket holds more. False once the connection
-        is unusable.
+        False once the connection is unusable.
         """
-        for passes in range(DRAIN_PASSES):
-            transport = self._transport
-            if transport is None or transport.is_closing():
-                return False
-            if passes and not _holds_data(transport):
-                return True
-            await asyncio.sleep(0)
-            await asyncio.sleep(0)
+        transport = self._transport
+        if transport is None or not await read_pending(transport, DRAIN_PASSES):
+            return False
         return self._transport is not None and not self._transport.is_closing()
 
     async def _open(self) -> None:
@@ -225,14 +217,3 @@ class AsyncDashboardClient(DashboardBase, DashboardCommands, Awaiting, AsyncConn
         for future in waiters.values():
             if not future.done():
                 future.set_result(outcome)
-
-
-def _holds_data(transport: asyncio.Transport) -> bool:
-    """Whether the transport's socket has received bytes the loop has not read yet."""
-    sock = transport.get_extra_info("socket")
-    if sock is None:
-        return False
-    try:
-        return has_data(sock)
-    except OSError:
-        return False

@@ -14,7 +14,13 @@ from collections.abc import Iterable, Mapping
 from typing import Any, TypeVar
 
 from urwire import errors
-from urwire.connection import AsyncConnectOnEnter, ClientStream, StreamHolder, open_transport
+from urwire.connection import (
+    AsyncConnectOnEnter,
+    ClientStream,
+    StreamHolder,
+    open_transport,
+    read_pending,
+)
 from urwire.rtde import session
 from urwire.rtde.packets import MessageLevel, TextMessage
 from urwire.rtde.protocol import ClientEvent
@@ -24,6 +30,7 @@ from urwire.rtde.session import RTDE_PORT, RTDEBase
 __all__ = ["MAX_QUEUED_PACKAGES", "RTDE_PORT", "AsyncRTDEClient"]
 
 MAX_QUEUED_PACKAGES = 8192  # reading pauses beyond this, so a stalled reader cannot exhaust memory
+MAX_CATCH_UP_ROUNDS = 8  # receive_latest: full queues it drops while reading the socket's backlog
 
 T = TypeVar("T")
 
@@ -242,13 +249,30 @@ class AsyncRTDEClient(RTDEBase, StreamHolder, AsyncConnectOnEnter):
         return packages
 
     async def receive_latest(self, timeout: float | None = None) -> DataPackage:
-        """The newest package the event loop has received; older ones are counted in
-        :attr:`skipped`. Waits like :meth:`receive` when nothing has arrived."""
-        package = self._session.latest_package()
-        if package is not None:
+        """The newest package: everything already received is read, older ones are counted in
+        :attr:`skipped`. Waits like :meth:`receive` when nothing has arrived.
+
+        As the blocking client reads its socket first, this lets the event loop read what waits
+        in the socket: after the loop was blocked (a synchronous call or a long computation in
+        it), the newest package is the one that arrived last, not the first of the backlog.
+        """
+        await self._read_pending()
+        session = self._session
+        package = session.latest_package()
+        if package is None:
+            package = await self.receive(timeout)
+        for _ in range(MAX_CATCH_UP_ROUNDS):
+            newer = session.latest_package()  # arrived with the one waited for, or behind it
+            if newer is not None:
+                session.skipped += 1
+                package = newer
+            stream = self._stream
+            paused = stream is not None and stream.reading_paused
             self._resume_reading()
-            return package
-        return await self.receive(timeout)
+            if not paused:
+                break
+            await self._read_pending()  # the queue was full: the socket may hold newer ones
+        return package
 
     def __aiter__(self) -> AsyncRTDEClient:
         return self
@@ -378,6 +402,11 @@ class AsyncRTDEClient(RTDEBase, StreamHolder, AsyncConnectOnEnter):
         if package is not None:
             self._resume_reading()
         return package
+
+    async def _read_pending(self) -> None:
+        stream = self._stream
+        if stream is not None and stream.transport is not None:
+            await read_pending(stream.transport)
 
     def _resume_reading(self) -> None:
         stream = self._stream
