@@ -13,11 +13,17 @@ import asyncio
 import contextlib
 import select
 import socket
+import struct
+import sys
 from collections.abc import Callable
 from typing import Protocol, TypeVar, cast
 
 from urwire import errors
 from urwire.client_base import AsyncClosesOnExit, ClosesOnExit
+
+if sys.platform != "win32":
+    import fcntl
+    import termios
 
 __all__ = [
     "AsyncConnectOnEnter",
@@ -29,6 +35,7 @@ __all__ = [
     "open_socket",
     "open_transport",
     "read_pending",
+    "unread_bytes",
 ]
 
 _P = TypeVar("_P", bound=asyncio.BaseProtocol)
@@ -97,6 +104,21 @@ async def read_pending(transport: asyncio.Transport, passes: int = READ_PENDING_
         await asyncio.sleep(0)
         await asyncio.sleep(0)
     return not transport.is_closing()
+
+
+def unread_bytes(transport: asyncio.BaseTransport) -> int:
+    """How many bytes the transport's socket has received that the event loop has not read yet.
+
+    0 where the platform cannot tell (``FIONREAD`` is POSIX; Windows' is not exposed to Python).
+    """
+    sock = transport.get_extra_info("socket")
+    if sock is None or sys.platform == "win32":
+        return 0
+    try:
+        reply = fcntl.ioctl(sock.fileno(), termios.FIONREAD, b"\0\0\0\0")
+    except (OSError, ValueError):  # closed meanwhile
+        return 0
+    return int(struct.unpack("i", reply)[0])
 
 
 def open_socket(host: str, port: int, *, timeout: float, interface: str) -> socket.socket:

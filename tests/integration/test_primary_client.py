@@ -35,7 +35,7 @@ from urwire.primary.session import (
     wrap_program,
 )
 from urwire.sim.simulator import Simulator
-from urwire.testing import loopback_address, power_up
+from urwire.testing import advance_while_async, loopback_address, power_up
 from urwire.version import ControllerVersion
 
 pytestmark = pytest.mark.timeout(30)
@@ -464,6 +464,58 @@ def test_async_client_silent_server(silent_server: tuple[str, int]) -> None:
         with pytest.raises(errors.TimeoutError, match="VERSION"):
             await client.connect()
         assert not client.connected
+
+    run(scenario)
+
+
+@pytest.fixture
+def virtual_sim() -> Iterator[Simulator]:
+    simulator = Simulator(
+        loopback_address(),
+        clock="virtual",
+        rtde_port=None,
+        dashboard_port=None,
+        primary_port=0,
+        secondary_port=None,
+        realtime_port=None,
+    )
+    with simulator:
+        yield simulator
+
+
+def state_time(state: RobotState) -> float:
+    assert state.robot_mode_data is not None
+    return state.robot_mode_data.timestamp / 1e6
+
+
+def test_async_state_after_a_blocked_loop_is_the_newest(virtual_sim: Simulator) -> None:
+    sim = virtual_sim
+
+    async def scenario() -> None:
+        async with AsyncPrimaryClient(sim.host, sim.ports["primary"], timeout=TIMEOUT) as client:
+            await advance_while_async(sim, client.state())
+            sim.advance(2.0)  # synchronous: the event loop reads nothing meanwhile
+            state = await client.state()
+            assert sim.time - 0.1 < state_time(state) <= sim.time  # states come at 10 Hz
+            sim.advance(2.0)
+            found = await client.wait_for_state(lambda state: True)
+            assert sim.time - 0.1 < state_time(found) <= sim.time
+
+    run(scenario)
+
+
+def test_async_messages_after_a_blocked_loop_start_from_then(virtual_sim: Simulator) -> None:
+    sim = virtual_sim
+
+    async def scenario() -> None:
+        async with AsyncPrimaryClient(sim.host, sim.ports["primary"], timeout=TIMEOUT) as client:
+            await advance_while_async(sim, client.state())
+            sim.advance(2.0)  # about 20 states wait in the socket
+            created_at = sim.time
+            states = client.messages(kind=RobotState)
+            first = await advance_while_async(sim, anext(states))
+            assert created_at < state_time(first) <= created_at + 0.1
+            assert states.dropped == 0
 
     run(scenario)
 

@@ -10,13 +10,28 @@ from __future__ import annotations
 import asyncio
 import time
 import warnings
+from collections.abc import Callable
 from typing import Any
 
 from typing_extensions import TypeVar
 
 from urwire import errors
-from urwire.connection import AsyncConnectOnEnter, ClientStream, StreamHolder, open_transport
-from urwire.primary.methods import PrimaryMethods, Procedure, Until, next_message
+from urwire.connection import (
+    AsyncConnectOnEnter,
+    ClientStream,
+    StreamHolder,
+    open_transport,
+    read_pending,
+    unread_bytes,
+)
+from urwire.primary.methods import (
+    Locked,
+    PrimaryMethods,
+    Procedure,
+    Send,
+    Until,
+    next_message,
+)
 from urwire.primary.packets import Message
 from urwire.primary.session import (
     StreamBase,
@@ -24,7 +39,7 @@ from urwire.primary.session import (
     logger,
     message_kinds,
 )
-from urwire.procedure import drive_async
+from urwire.procedure import Clock, drive_async
 from urwire.twin import Awaiting
 
 __all__ = ["AsyncMessageStream", "AsyncPrimaryClient"]
@@ -185,7 +200,11 @@ class AsyncPrimaryClient(PrimaryMethods, Awaiting, StreamHolder, AsyncConnectOnE
         """
         wait = self.timeout if timeout is None else timeout
         deadline_after(wait, time.monotonic())
-        sub = self._session.subscribe(message_kinds(kind))
+        stream = self._stream
+        transport = stream.transport if stream is not None else None
+        # After a blocked loop, messages sent before this call may still wait in the socket.
+        unread = unread_bytes(transport) if transport is not None else 0
+        sub = self._session.subscribe(message_kinds(kind), unread=unread)
         return AsyncMessageStream(self, sub, wait)
 
     # -- sending URScript ------------------------------------------------------------------
@@ -204,7 +223,24 @@ class AsyncPrimaryClient(PrimaryMethods, Awaiting, StreamHolder, AsyncConnectOnE
     async def _act(self, procedure: Procedure[T]) -> T:
         return await drive_async(procedure, self._perform)
 
+    async def _read_pending(self) -> None:
+        """Let the loop read what waits in the socket, as the blocking client's reader thread
+        keeps reading: after a blocked loop, the newest state is still there."""
+        stream = self._stream
+        if stream is not None and stream.transport is not None:
+            await read_pending(stream.transport)
+
+    def _perform(self, request: Send | Locked | Until | Clock) -> Any:
+        if isinstance(request, Locked):  # a subscription taken now starts from the newest state
+            return self._after_reading(request.action)
+        return super()._perform(request)
+
+    async def _after_reading(self, action: Callable[[], T]) -> T:
+        await self._read_pending()
+        return action()
+
     async def _until(self, request: Until) -> Any:
+        await self._read_pending()
         while (found := request.found()) is None:
             await self._wait(request.deadline, request.budget, request.what())
         return found

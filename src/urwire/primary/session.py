@@ -220,10 +220,11 @@ class Subscription(Generic[_M]):
     :class:`~urwire.errors.ConnectionLostError` when the connection broke.
     """
 
-    def __init__(self, kinds: tuple[type[Any], ...] | None, size: int) -> None:
+    def __init__(self, kinds: tuple[type[Any], ...] | None, size: int, after: int = 0) -> None:
         if size < 1:
             raise errors.InvalidValueError(f"a message queue needs room for 1 message, not {size}")
         self.kinds = kinds
+        self.after = after  # the stream offset its messages end after (see ClientSession.subscribe)
         self.queue: deque[_M] = deque(maxlen=size)
         self.dropped = 0
         self.finished = False
@@ -283,6 +284,7 @@ class ClientSession:
         self.states_received = 0
         self.recent_messages: deque[RobotMessage] = deque(maxlen=message_log_size)
         self.decode_errors = 0
+        self.bytes_received = 0  # on this connection; a message's end is an offset in that count
         self.connected = False
         self.lost: errors.ConnectionLostError | None = None
         self._subscriptions: weakref.WeakSet[Subscription[Any]] = weakref.WeakSet()
@@ -293,6 +295,7 @@ class ClientSession:
         """Start over for a new connection; iterators of the previous one end."""
         self._end_subscriptions()
         self.parser = PrimaryParser()
+        self.bytes_received = 0
         self.version_message = None
         self.latest_state = None
         self.connected = True
@@ -347,6 +350,7 @@ class ClientSession:
         """
         parser = self.parser
         parser.receive_data(data)
+        self.bytes_received += len(data)
         received: list[Message] = []
         while True:
             before = parser.buffered
@@ -362,10 +366,10 @@ class ClientSession:
                 continue
             if message is None:
                 return received
-            self._file(message)
+            self._file(message, self.bytes_received - parser.buffered)
             received.append(message)
 
-    def _file(self, message: Message) -> None:
+    def _file(self, message: Message, end: int) -> None:
         if isinstance(message, RobotState):
             self.latest_state = message
             self.states_received += 1
@@ -375,15 +379,25 @@ class ClientSession:
             self.recent_messages.append(message)
             logger.debug("robot message from %s: %r", self.where, message)
         for sub in list(self._subscriptions):
-            if sub.wants(message):
+            if end > sub.after and sub.wants(message):
                 sub.offer(message)
 
     def subscribe(
-        self, kinds: tuple[type[Any], ...] | None = None, size: int | None = None
+        self,
+        kinds: tuple[type[Any], ...] | None = None,
+        size: int | None = None,
+        *,
+        unread: int = 0,
     ) -> Subscription[Any]:
-        """A queue of every later message (of ``kinds``, if given); held weakly here."""
+        """A queue of every later message (of ``kinds``, if given); held weakly here.
+
+        ``unread``: bytes that had arrived before the subscription but were not yet given to
+        :meth:`receive_data` (an asyncio client's socket after a blocked event loop); the
+        messages that end within them were sent before it, so it does not get them.
+        """
         self.check()
-        sub: Subscription[Any] = Subscription(kinds, self.queue_size if size is None else size)
+        size = self.queue_size if size is None else size
+        sub: Subscription[Any] = Subscription(kinds, size, self.bytes_received + unread)
         self._subscriptions.add(sub)
         return sub
 
