@@ -166,32 +166,20 @@ async def test_frequency_decimates_the_stream(
 
 
 @VIRTUAL
+@pytest.mark.parametrize("loop_blocked", [False, True], ids=["loop-reading", "loop-blocked"])
 @run_async
-async def test_receive_latest_counts_skipped_packages(sim: Simulator) -> None:
+async def test_receive_latest_is_the_newest_package_and_counts_skipped_ones(
+    sim: Simulator, loop_blocked: bool
+) -> None:
     async with connect(sim) as rtde:
         await rtde.setup_outputs(["timestamp"])
         await rtde.start()
         sim.step(1)
         previous = await rtde.receive()
-        # 100 packages, while the event loop reads them in
-        await asyncio.to_thread(sim.advance, 0.2)
-        latest = await rtde.receive_latest()
-        assert rtde.skipped >= 1
-        assert rtde.skipped == round((latest.timestamp - previous.timestamp) / PERIOD) - 1
-        sim.step(1)
-        following = await rtde.receive()
-        assert following.timestamp - latest.timestamp == pytest.approx(PERIOD, abs=1e-9)
-
-
-@VIRTUAL
-@run_async
-async def test_receive_latest_after_a_blocked_loop_is_the_newest_package(sim: Simulator) -> None:
-    async with connect(sim) as rtde:
-        await rtde.setup_outputs(["timestamp"])
-        await rtde.start()
-        sim.step(1)
-        previous = await rtde.receive()
-        sim.advance(2.0)  # synchronous: the event loop reads nothing meanwhile
+        if loop_blocked:  # 1000 packages wait in the socket: the event loop reads nothing
+            sim.advance(2.0)
+        else:  # 100 packages, while the event loop reads them in
+            await asyncio.to_thread(sim.advance, 0.2)
         latest = await rtde.receive_latest()
         assert latest.timestamp == pytest.approx(sim.time, abs=1e-9)  # what the robot sent last
         assert rtde.skipped == round((latest.timestamp - previous.timestamp) / PERIOD) - 1
