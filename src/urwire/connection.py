@@ -15,6 +15,7 @@ import select
 import socket
 import struct
 import sys
+import time
 from collections.abc import Callable
 from typing import Protocol, TypeVar, cast
 
@@ -70,9 +71,8 @@ def has_data(sock: socket.socket) -> bool:
     return bool(select.select([sock], [], [], 0)[0])
 
 
-READ_PENDING_PASSES = (
-    1000  # event-loop passes read_pending takes at most (each reads 256 KiB or so)
-)
+READ_PENDING_PASSES = 1000  # event-loop passes read_pending takes at most
+READ_PENDING_SECONDS = 0.1  # and the longest it reads: a slow loop never empties a live stream
 
 
 def transport_has_data(transport: asyncio.BaseTransport) -> bool:
@@ -92,15 +92,20 @@ async def read_pending(transport: asyncio.Transport, passes: int = READ_PENDING_
     that queued up meanwhile have not reached the protocol yet.
 
     Each pass lets the loop read the socket once (its read callbacks run after this task resumes,
-    so a pass yields twice); passes go on while the socket holds more, at most ``passes``. Nothing
-    waiting costs one poll and no yield. Stops early when reading is paused (the client's flow
-    control). False once the transport is closing.
+    so a pass yields twice); passes go on while the socket holds more (the kernel's buffers let a
+    backlog in as the loop reads), at most ``passes`` and ``READ_PENDING_SECONDS``: a loop whose
+    passes take longer than a stream's period never finds its socket empty. Nothing waiting costs
+    one poll and no yield. Stops early when reading is paused (the client's flow control). False
+    once the transport is closing.
     """
+    started = time.monotonic()
     for _ in range(passes):
         if transport.is_closing():
             return False
         if not transport.is_reading() or not transport_has_data(transport):
             return True
+        if time.monotonic() - started > READ_PENDING_SECONDS:
+            break
         await asyncio.sleep(0)
         await asyncio.sleep(0)
     return not transport.is_closing()
