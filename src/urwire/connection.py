@@ -13,11 +13,18 @@ import asyncio
 import contextlib
 import select
 import socket
+import struct
+import sys
+import time
 from collections.abc import Callable
 from typing import Protocol, TypeVar, cast
 
 from urwire import errors
 from urwire.client_base import AsyncClosesOnExit, ClosesOnExit
+
+if sys.platform != "win32":
+    import fcntl
+    import termios
 
 __all__ = [
     "AsyncConnectOnEnter",
@@ -28,6 +35,8 @@ __all__ = [
     "has_data",
     "open_socket",
     "open_transport",
+    "read_pending",
+    "unread_bytes",
 ]
 
 _P = TypeVar("_P", bound=asyncio.BaseProtocol)
@@ -60,6 +69,61 @@ def has_data(sock: socket.socket) -> bool:
         poller.register(sock, select.POLLIN)
         return bool(poller.poll(0))
     return bool(select.select([sock], [], [], 0)[0])
+
+
+READ_PENDING_PASSES = 1000  # event-loop passes read_pending takes at most
+READ_PENDING_SECONDS = 0.1  # and the longest it reads: a slow loop never empties a live stream
+
+
+def transport_has_data(transport: asyncio.BaseTransport) -> bool:
+    """Whether the transport's socket has received bytes the event loop has not read yet."""
+    sock = transport.get_extra_info("socket")
+    if sock is None:
+        return False
+    try:
+        return has_data(sock)
+    except (OSError, ValueError):  # closed meanwhile
+        return False
+
+
+async def read_pending(transport: asyncio.Transport, passes: int = READ_PENDING_PASSES) -> bool:
+    """Let the event loop read what ``transport``'s socket holds already, as a blocking client
+    reads everything available: after the loop was blocked (a synchronous call in it), the bytes
+    that queued up meanwhile have not reached the protocol yet.
+
+    Each pass lets the loop read the socket once (its read callbacks run after this task resumes,
+    so a pass yields twice); passes go on while the socket holds more (the kernel's buffers let a
+    backlog in as the loop reads), at most ``passes`` and ``READ_PENDING_SECONDS``: a loop whose
+    passes take longer than a stream's period never finds its socket empty. Nothing waiting costs
+    one poll and no yield. Stops early when reading is paused (the client's flow control). False
+    once the transport is closing.
+    """
+    started = time.monotonic()
+    for _ in range(passes):
+        if transport.is_closing():
+            return False
+        if not transport.is_reading() or not transport_has_data(transport):
+            return True
+        if time.monotonic() - started > READ_PENDING_SECONDS:
+            break
+        await asyncio.sleep(0)
+        await asyncio.sleep(0)
+    return not transport.is_closing()
+
+
+def unread_bytes(transport: asyncio.BaseTransport) -> int:
+    """How many bytes the transport's socket has received that the event loop has not read yet.
+
+    0 where the platform cannot tell (``FIONREAD`` is POSIX; Windows' is not exposed to Python).
+    """
+    sock = transport.get_extra_info("socket")
+    if sock is None or sys.platform == "win32":
+        return 0
+    try:
+        reply = fcntl.ioctl(sock.fileno(), termios.FIONREAD, b"\0\0\0\0")
+    except (OSError, ValueError):  # closed meanwhile
+        return 0
+    return int(struct.unpack("i", reply)[0])
 
 
 def open_socket(host: str, port: int, *, timeout: float, interface: str) -> socket.socket:
