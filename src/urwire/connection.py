@@ -293,3 +293,10 @@ class StreamHolder:
         stream, self._stream = self._stream, None
         self._generation += 1
         return stream
+
+    async def _read_pending(self) -> None:
+        """Let the loop read what waits in the current connection's socket (:func:`read_pending`):
+        after a blocked loop, the newest data is still there."""
+        stream = self._stream
+        if stream is not None and stream.transport is not None:
+            await read_pending(stream.transport)

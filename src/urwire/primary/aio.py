@@ -21,7 +21,6 @@ from urwire.connection import (
     ClientStream,
     StreamHolder,
     open_transport,
-    read_pending,
     unread_bytes,
 )
 from urwire.primary.methods import (
@@ -222,13 +221,6 @@ class AsyncPrimaryClient(PrimaryMethods, Awaiting, StreamHolder, AsyncConnectOnE
 
     async def _act(self, procedure: Procedure[T]) -> T:
         return await drive_async(procedure, self._perform)
-
-    async def _read_pending(self) -> None:
-        """Let the loop read what waits in the socket, as the blocking client's reader thread
-        keeps reading: after a blocked loop, the newest state is still there."""
-        stream = self._stream
-        if stream is not None and stream.transport is not None:
-            await read_pending(stream.transport)
 
     def _perform(self, request: Send | Locked | Until | Clock) -> Any:
         if isinstance(request, Locked):  # a subscription taken now starts from the newest state

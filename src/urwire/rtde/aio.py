@@ -19,7 +19,6 @@ from urwire.connection import (
     ClientStream,
     StreamHolder,
     open_transport,
-    read_pending,
 )
 from urwire.rtde import session
 from urwire.rtde.packets import MessageLevel, TextMessage
@@ -402,11 +401,6 @@ class AsyncRTDEClient(RTDEBase, StreamHolder, AsyncConnectOnEnter):
         if package is not None:
             self._resume_reading()
         return package
-
-    async def _read_pending(self) -> None:
-        stream = self._stream
-        if stream is not None and stream.transport is not None:
-            await read_pending(stream.transport)
 
     def _resume_reading(self) -> None:
         stream = self._stream
